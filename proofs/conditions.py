@@ -3,10 +3,12 @@
 Each condition is a hypothesis, not a statement the paper proves: it holds for the input, or
 it fails, in which case the theorems (and every claim that assumes the condition) do not
 apply to this input. So a failing condition is ``not_applicable`` with the reason
-"hypothesis fails for this input: ...", never ``violated``; ``inconclusive`` when floating
-point cannot decide (the quantity sits inside its rounding band). The numbers behind each
-decision (eigenvalues tested, singular values, zeros, ranks, X and the residual) are in the
-case's ``condition.data``.
+"hypothesis fails for this input: ...", never ``violated``; ``inconclusive`` when neither
+floating point nor the exact test can decide (the quantity sits inside its rounding band, on
+either side, and the model is too large for exact arithmetic). A decision taken in exact
+arithmetic on the stored data has rigor ``symbolic``. The numbers behind each decision
+(eigenvalues tested, singular values, zeros, ranks, X and the residual, the exact root
+counts) are in the case's ``condition.data``.
 """
 
 import functools
@@ -80,12 +82,13 @@ def guarded(claim_id):
 
 
 def _pbh_margin(cond):
-    """lhs = rank tolerance, rhs = smallest PBH singular value (holds when rhs > lhs)."""
+    """lhs = rank band (rank tolerance + eigenvalue band), rhs = smallest PBH singular value
+    (holds by floating point when rhs > lhs); none when the exact test decided."""
     if cond.holds is not True or cond.data.get("sigma_min") is None:
         return None, None
     if cond.data.get("rigor") == "symbolic":
         return None, None
-    return cond.data["rank_tolerance"], cond.data["sigma_min"]
+    return cond.data["rank_band"], cond.data["sigma_min"]
 
 
 @claims.claim(
@@ -99,7 +102,8 @@ def cond_stabilizable(ws):
     lhs, rhs = _pbh_margin(cond)
     return _single("cond.stabilizable", cond, ws,
                    "PBH: smallest singular value of [A - lambda I, B] at each eigenvalue with "
-                   "Re >= -band; a lost rank near the axis settled in exact arithmetic",
+                   "Re >= -band against the rank band; a possibly lost mode (on either side "
+                   "of the axis) settled in exact arithmetic on the stored data",
                    "the model (A, B)", lhs, rhs)
 
 
@@ -114,7 +118,8 @@ def cond_detectable(ws):
     lhs, rhs = _pbh_margin(cond)
     return _single("cond.detectable", cond, ws,
                    "PBH: smallest singular value of [A - lambda I; C] at each eigenvalue with "
-                   "Re >= -band; a lost rank near the axis settled in exact arithmetic",
+                   "Re >= -band against the rank band; a possibly lost mode (on either side "
+                   "of the axis) settled in exact arithmetic on the stored data",
                    "the model (A, C)", lhs, rhs)
 
 
@@ -125,9 +130,15 @@ def cond_detectable(ws):
 @guarded("cond.closed_lhp")
 def cond_closed_lhp(ws):
     cond = conditions.closed_lhp(ws.model.A, ws.tol)
+    lhs = rhs = None
+    if cond.holds is True and cond.data.get("rigor") != "symbolic":
+        lhs, rhs = cond.data["max_real_part"], -cond.data["band"]
     return _single("cond.closed_lhp", cond, ws,
                    "eigenvalues of A against the error band (c n eps)^(1/n) ||A|| of a "
-                   "possibly defective eigenvalue", "the model A")
+                   "possibly defective eigenvalue, on both sides of the axis; inside the band "
+                   "the exact characteristic polynomial of the stored A, factored over Q "
+                   "(axis roots by Sturm sequences, the others by rigorous root isolation)",
+                   "the model A", lhs, rhs, margin_kind="absolute")
 
 
 @claims.claim(
@@ -148,7 +159,9 @@ def cond_min_phase(ws):
     return _single("cond.min_phase_left_invertible", cond, ws,
                    "invariant zeros: orthogonal reduction of the Rosenbrock pencil to a "
                    "square regular pencil (Emami-Naeini-Van Dooren), generalized eigenvalues; "
-                   "normal rank at random complex s", "the model (A, E, C)", lhs, rhs,
+                   "normal rank at random complex s; a zero within the band of the axis or a "
+                   "possibly deficient rank settled on the exact zero polynomial (gcd of the "
+                   "maximal minors)", "the model (A, E, C)", lhs, rhs,
                    margin_kind="absolute")
 
 

@@ -125,8 +125,10 @@ def test_uncontrollable_mode_in_open_rhp_is_named():
     m = make_model([[0, 1, 0], [0, 0, 0], [0, 0, 1]], [[0], [1], [0]],
                    C=[[1, 0, 0], [0, 0, 1]])
     cond = conditions.stabilizable(m.A, m.B)
-    assert cond.holds is False and cond.data["rigor"] == "numerical"
+    # A singular value under the rank band is only "possibly lost": confirmed exactly.
+    assert cond.holds is False and cond.data["rigor"] == "symbolic"
     assert "lambda = 1" in cond.reason and "q = [0, 0, 1]" in cond.reason
+    assert cond.data["n_rhp"] == 1 and cond.data["exact_lost_poly"] == ["1", "-1"]
     assert run("cond.stabilizable", workspace(m)).verdict is Verdict.NOT_APPLICABLE
 
 
@@ -356,3 +358,224 @@ def test_necessity_on_a_model_with_hurwitz_A_falls_back_to_the_paper_model():
     assert result.verdict is Verdict.HOLDS
     assert result.details["witness_model"] == "paper"
     assert "Hurwitz" in result.details["notes"][0]
+
+
+# ------------------------------------------ two-sided bands, settled exactly on the stored data
+
+
+def exact_product(*Ms):
+    """The product of integer/dyadic matrices, exactly (Fractions), and as stored floats;
+    asserts that the floats are the exact values (the test data are what they claim)."""
+    F = [[[Fraction(float(x)) for x in row] for row in np.asarray(M, float)] for M in Ms]
+    P = F[0]
+    for Q in F[1:]:
+        P = [[sum(P[i][k] * Q[k][j] for k in range(len(Q))) for j in range(len(Q[0]))]
+             for i in range(len(P))]
+    A = np.array([[float(x) for x in row] for row in P])
+    assert all(Fraction(A[i, j]) == P[i][j] for i in range(len(P)) for j in range(len(P[0])))
+    return A
+
+
+def unimodular_conjugate(T, J):
+    """T J T^-1 for an integer T with det +-1 (so T^-1 is an integer matrix), exactly."""
+    T = np.asarray(T, float)
+    Ti = np.round(np.linalg.inv(T))
+    assert np.array_equal(exact_product(T, Ti), np.eye(len(T)))
+    return exact_product(T, J, Ti)
+
+
+#: A unimodular T that scatters the computed eigenvalues of the 3x3 Jordan block at 0.
+T3 = [[2, 3, 1], [1, 2, 1], [1, 1, 1]]
+J3 = np.diag([1.0, 1.0], 1)
+
+
+def closed_lhp_claim(A):
+    return run("cond.closed_lhp", workspace(make_model(A, np.eye(len(A))[:, :1])))
+
+
+def test_closed_lhp_exact_eigenvalue_at_plus_1e9_fails():
+    jordan = unimodular_conjugate(T3, J3)  # a Jordan block at 0 beside the mode at 1e-9
+    for A in (np.diag([-1.0, 1e-9]), np.block([[jordan, np.zeros((3, 1))],
+                                                [np.zeros((1, 3)), np.array([[1e-9]])]])):
+        cond = conditions.closed_lhp(A)
+        assert 0 < cond.data["max_real_part"] <= cond.data["band"]  # inside the band
+        assert cond.holds is False and cond.data["rigor"] == "symbolic"
+        assert cond.data["n_rhp"] == 1 and "1e-09" in cond.reason
+        result = closed_lhp_claim(A)
+        assert result.verdict is Verdict.NOT_APPLICABLE and result.rigor.value == "symbolic"
+
+
+def test_closed_lhp_exact_eigenvalue_at_minus_1e9_holds():
+    cond = conditions.closed_lhp(np.diag([-1.0, -1e-9]))
+    assert -cond.data["band"] <= cond.data["max_real_part"] < 0
+    assert cond.holds is True and cond.data["rigor"] == "symbolic"
+    assert (cond.data["n_rhp"], cond.data["n_axis"], cond.data["n_lhp"]) == (0, 0, 2)
+
+
+def test_closed_lhp_nilpotent_jordan_block_holds_exactly():
+    A = unimodular_conjugate(T3, J3)  # exactly nilpotent, A^3 = 0
+    assert not np.any(np.linalg.matrix_power(A, 3))
+    cond = conditions.closed_lhp(A)
+    # The computed eigenvalues scatter around 0, some into the right half plane.
+    assert 0 < cond.data["max_real_part"] <= cond.data["band"]
+    assert cond.holds is True and cond.data["rigor"] == "symbolic"
+    assert (cond.data["n_rhp"], cond.data["n_axis"], cond.data["n_lhp"]) == (0, 3, 0)
+    assert "3 on the imaginary axis" in cond.reason
+    result = closed_lhp_claim(A)
+    assert result.verdict is Verdict.HOLDS and result.rigor.value == "symbolic"
+    assert conditions.closed_lhp(J3).data["n_axis"] == 3  # the shift itself (computed exactly)
+
+
+def test_closed_lhp_perturbed_jordan_block_fails_exactly():
+    # T (J3 + eps e3 e1') T^-1 with eps = 2^-40: eigenvalues the cube roots of eps, one real
+    # positive (about 9.7e-5), inside the band 3e-4 of the axis.
+    Je = J3.copy()
+    Je[2, 0] = 2.0**-40
+    cond = conditions.closed_lhp(unimodular_conjugate(T3, Je))
+    assert abs(cond.data["max_real_part"]) <= cond.data["band"]
+    assert cond.holds is False and cond.data["rigor"] == "symbolic"
+    assert (cond.data["n_rhp"], cond.data["n_lhp"]) == (1, 2)
+
+
+def test_closed_lhp_pair_on_the_axis_holds():
+    for A in ([[0.0, 1.0], [-1.0, 0.0]], np.kron(np.eye(2), [[0.0, 1.0], [-1.0, 0.0]])
+              + np.kron([[0.0, 1.0], [0.0, 0.0]], np.eye(2))):  # +-j twice, defective
+        cond = conditions.closed_lhp(np.asarray(A))
+        assert cond.holds is True and cond.data["rigor"] == "symbolic"
+        assert cond.data["n_axis"] == len(A) and "0+1j" in cond.reason
+
+
+#: Unimodular T with T [[0, 1], [2^-40, -1]] T^-1 stored exactly and, in float64, computed
+#: eigenvalues both left of the axis, although one exact eigenvalue is +9.1e-13.
+T_DISAGREE = ([[35, 2], [17, 1]], [[-54, 11], [-5, 1]], [[289, 52], [50, 9]],
+              [[-14, -103], [3, 22]])
+
+
+def test_closed_lhp_float_and_exact_answers_differ():
+    computed = []
+    for T in T_DISAGREE:
+        A = unimodular_conjugate(T, [[0.0, 1.0], [2.0**-40, -1.0]])
+        cond = conditions.closed_lhp(A)
+        computed.append(cond.data["max_real_part"])
+        assert abs(cond.data["max_real_part"]) <= cond.data["band"]
+        assert cond.holds is False and cond.data["rigor"] == "symbolic", cond.reason
+        assert cond.data["n_rhp"] == 1 and cond.data["n_lhp"] == 1
+        # Negative control: [[0, 1], [-2^-40, -1]] has both eigenvalues in the open LHP.
+        control = conditions.closed_lhp(unimodular_conjugate(T, [[0.0, 1.0],
+                                                                 [-(2.0**-40), -1.0]]))
+        assert control.holds is True and control.data["n_lhp"] == 2
+    # The point of the test: float64 puts every eigenvalue left of the axis (the old
+    # one-sided rule said "holds"), the exact answer is the opposite.
+    assert min(computed) < 0
+
+
+def test_closed_lhp_undecidable_beyond_the_exact_order():
+    n = conditions.EXACT_SPECTRUM_MAX_ORDER + 1
+    cond = conditions.closed_lhp(np.zeros((n, n)))
+    assert cond.holds is None and "too large" in cond.reason
+    assert closed_lhp_claim(np.zeros((n, n))).verdict is Verdict.INCONCLUSIVE
+    # Negative control: far from the axis float64 decides, whatever the size.
+    assert conditions.closed_lhp(-np.eye(n)).holds is True
+    assert conditions.closed_lhp(np.eye(n)).holds is False
+
+
+def test_tiny_coupling_is_exactly_stabilizable_and_zero_coupling_is_not():
+    A = np.diag([-1.0, 1.0])
+    cond = conditions.stabilizable(A, [[1.0], [1e-13]])
+    lam1 = [d for d in cond.data["modes"] if d["eigenvalue"][0] > 0][0]
+    assert lam1["sigma_min"] <= cond.data["rank_band"]  # float64 cannot tell
+    assert cond.holds is True and cond.data["rigor"] == "symbolic"
+    assert cond.data["exact_lost_poly"] == ["1"] and "controllable" in cond.reason
+    m = make_model(A, [[1.0], [1e-13]])
+    result = run("cond.stabilizable", workspace(m))
+    assert result.verdict is Verdict.HOLDS and result.rigor.value == "symbolic"
+    # Negative control: exactly zero coupling, the mode at +1 is uncontrollable.
+    cond = conditions.stabilizable(A, [[1.0], [0.0]])
+    assert cond.holds is False and cond.data["rigor"] == "symbolic"
+    assert "lambda = 1" in cond.reason and cond.data["n_rhp"] == 1
+    m = make_model(A, [[1.0], [0.0]])
+    assert run("cond.stabilizable", workspace(m)).verdict is Verdict.NOT_APPLICABLE
+
+
+def test_tiny_output_coupling_is_exactly_detectable_and_zero_is_not():
+    A = np.diag([-1.0, 1.0])
+    cond = conditions.detectable(A, [[1.0, 1e-13]])
+    assert cond.holds is True and cond.data["rigor"] == "symbolic"
+    cond = conditions.detectable(A, [[1.0, 0.0]])
+    assert cond.holds is False and cond.data["rigor"] == "symbolic"
+    assert "unobservable" in cond.reason and "lambda = 1" in cond.reason
+
+
+def test_pbh_singular_value_inside_the_eigenvalue_band_is_settled_exactly():
+    # sigma ~ 1e-9 is far above the rank tolerance but below rank tolerance + eigenvalue
+    # band (the singular value at the exact eigenvalue may differ by that much).
+    cond = conditions.stabilizable(np.diag([-1.0, 1.0]), [[1.0], [1e-9]])
+    assert cond.data["rank_tolerance"] < cond.data["sigma_min"] <= cond.data["rank_band"]
+    assert cond.holds is True and cond.data["rigor"] == "symbolic"
+
+
+def test_uncontrollable_mode_on_either_side_of_the_axis_inside_the_band():
+    for lam, holds in ((1e-9, False), (-1e-9, True), (0.0, False)):
+        A = [[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, lam]]
+        cond = conditions.stabilizable(A, [[0.0], [1.0], [0.0]])
+        assert abs(lam) <= cond.data["band"]
+        assert cond.holds is holds and cond.data["rigor"] == "symbolic", (lam, cond.reason)
+        assert cond.data["n_rhp"] == (lam > 0) and cond.data["n_axis"] == (lam == 0)
+
+
+def test_uncontrollable_unstable_mode_of_a_large_model_is_undecidable():
+    n = conditions.EXACT_MAX_ORDER  # n + m = EXACT_MAX_ORDER + 1
+    A = np.diag([-1.0] * (n - 1) + [1.0])
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    cond = conditions.stabilizable(A, B)
+    # sigma = 0 at lambda = 1 is only "possibly lost": no float guess reported as a decision.
+    assert cond.holds is None and "too large" in cond.reason and "lambda = 1" in cond.reason
+    assert run("cond.stabilizable", workspace(make_model(A, B))).verdict is \
+        Verdict.INCONCLUSIVE
+    # Negative control: the same model with the mode actuated is decided in float64.
+    B[-1, 0] = 1.0
+    cond = conditions.stabilizable(A, B)
+    assert cond.holds is True and cond.data["rigor"] == "numerical"
+
+
+def triple_integrator_with_output(c0, c1, c2):
+    """(A, E, C) = chain of 3 integrators, E = e3, C = [c0, c1, c2]: the zeros are the
+    roots of c2 s^2 + c1 s + c0 (the transfer function (c0 + c1 s + c2 s^2) / s^3)."""
+    A = np.diag([1.0, 1.0], 1)
+    return A, np.array([[0.0], [0.0], [1.0]]), np.array([[c0, c1, c2]])
+
+
+def test_zero_inside_the_band_is_located_exactly():
+    eps = 2.0**-40
+    # (s - eps)(s + 1) = s^2 + (1 - eps) s - eps: a zero 9.1e-13 right of the axis.
+    cond = conditions.min_phase_left_invertible(*triple_integrator_with_output(-eps, 1 - eps,
+                                                                               1.0))
+    assert max(z[0] for z in cond.data["zeros"]) <= cond.data["band"]
+    assert cond.holds is False and cond.data["rigor"] == "symbolic"
+    assert cond.data["n_rhp"] == 1 and cond.data["n_lhp"] == 1
+    # Negative control: (s + eps)(s + 1), both zeros in the open left half plane.
+    cond = conditions.min_phase_left_invertible(*triple_integrator_with_output(eps, 1 + eps,
+                                                                               1.0))
+    assert cond.holds is True and cond.data["rigor"] == "symbolic"
+    assert cond.data["n_lhp"] == 2
+    # A double zero exactly at 0 (on the axis): not minimum phase.
+    cond = conditions.min_phase_left_invertible(*triple_integrator_with_output(0.0, 0.0, 1.0))
+    assert cond.holds is False and cond.data["n_axis"] == 2 and "s = 0" in cond.reason
+
+
+def test_deficient_normal_rank_is_confirmed_exactly():
+    m = make_model([[0, 1], [0, 0]], [[0], [1]], C=np.eye(2), E=[[0, 0], [1, 1]])
+    cond = conditions.min_phase_left_invertible(m.A, m.E, m.C)
+    assert cond.holds is False and cond.data["rigor"] == "symbolic"
+    assert cond.data["exact_zero_poly"] == []
+    # Negative control: distinct disturbance columns, left invertible, no finite zeros.
+    cond = conditions.min_phase_left_invertible(m.A, np.eye(2), m.C)
+    assert cond.holds is True
+
+
+def test_exact_constants_are_recorded():
+    result = run("cond.closed_lhp", workspace(builtin_model("paper")))
+    for key in ("exact_spectrum_max_order", "root_max_prec", "exact_max_order"):
+        assert key in result.tolerance
+    assert result.rigor.value == "symbolic"  # the paper's A = triple integrator: on the axis

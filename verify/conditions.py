@@ -5,14 +5,22 @@ Theorem 1 (full state): (a) (A, B) stabilizable, (b) eig(A) in the closed left h
 stabilizable and (C, A) detectable, (b) eig(A) closed left half plane, (c) (A, E, C, 0)
 minimum phase and left invertible, (d) a directed spanning tree, (e) im E in im B.
 
-Every function returns a :class:`Condition`: ``holds`` is True or False when floating point
-decides it, and None when the answer lies inside the rounding band (the reason says which
-quantity sits there). Rank decisions use singular values against a tolerance relative to the
-size of the data; eigenvalue and zero decisions use a band that accounts for the sensitivity
-of a multiple eigenvalue. Where a decision falls inside a band and the model is small, it is
-settled in exact rational arithmetic (sympy) on the data as given: float entries are exact
-binary rationals, so the exact answer is the answer for the input as stored, and the
-condition then records ``data["rigor"] = "symbolic"``.
+Every function returns a :class:`Condition`: ``holds`` is True or False when the evidence
+decides it, and None when it cannot be decided (the reason says which quantity sits where).
+Every decision uses a two-sided band: a computed quantity decides by floating point only when
+it lies outside its rounding band on either side (an eigenvalue or zero whose real part is
+more than the band from the axis, a singular value above the rank band); a quantity inside
+the band is settled in exact rational arithmetic on the data as given (python-flint, sympy):
+float entries are exact binary rationals, so the exact answer is the answer for the input as
+stored, and the condition then records ``data["rigor"] = "symbolic"``. Only when the model is
+too large for the exact test (the ``EXACT_*`` constants) is the answer None; a float guess
+inside a band is never reported as a decision. Which side of the axis the roots of an exact
+polynomial lie on is decided by :func:`verify.exact_spectrum.root_location` (factoring over Q,
+Sturm sequences for the roots on the axis, rigorous root isolation for the others).
+
+Rank decisions use singular values against a tolerance relative to the size of the data;
+eigenvalue and zero decisions use a band that accounts for the sensitivity of a multiple
+eigenvalue.
 
 References
 ----------
@@ -32,12 +40,14 @@ from math import comb
 import numpy as np
 import scipy.linalg as sla
 
+from verify import exact_spectrum
 from verify.tolerances import DEFAULT, EPS
 
 __all__ = ["Condition", "closed_lhp", "spanning_tree", "stabilizable", "detectable",
            "min_phase_left_invertible", "im_E_in_im_B", "invariant_zeros", "hurwitz_exact",
            "RANK_FACTOR", "RESIDUAL_FACTOR", "INFINITE_EIG_FACTOR", "NORMAL_RANK_SAMPLES",
-           "NORMAL_RANK_SEED", "EXACT_MAX_ORDER", "EXACT_MAX_MINORS", "constants"]
+           "NORMAL_RANK_SEED", "EXACT_MAX_ORDER", "EXACT_MAX_MINORS", "EXACT_SPECTRUM_MAX_ORDER",
+           "constants"]
 
 #: A matrix M has full rank when its smallest relevant singular value exceeds
 #: ``RANK_FACTOR * size * eps * scale`` (the backward error of an SVD is a small multiple of
@@ -55,12 +65,18 @@ NORMAL_RANK_SAMPLES = 3
 NORMAL_RANK_SEED = 20261215
 #: Node lists recorded in a result are cut to this many entries (graphs can be huge).
 LIST_LIMIT = 20
-#: Exact (sympy) fallback only for systems with at most this many states plus columns; the
-#: cost of exact determinants and characteristic polynomials grows quickly with the size.
+#: Exact fallback of the PBH tests and of the zero test only for systems with at most this
+#: many states plus columns (of B, of C' or of E); the cost of the exact Krylov bases and of
+#: the determinants of the symbolic system matrix grows quickly with the size.
 EXACT_MAX_ORDER = 10
 #: Exact fallback for a non-square system matrix only when it has at most this many
 #: maximal minors (their gcd is the zero polynomial).
 EXACT_MAX_MINORS = 64
+#: Exact eigenvalue location (characteristic polynomial over Q, factored, its roots located
+#: relative to the axis) of A only up to this order; beyond it an eigenvalue inside the band
+#: of the axis is undecidable. The exact characteristic polynomial of a float matrix of this
+#: order has coefficients of a few thousand bits and takes milliseconds (python-flint).
+EXACT_SPECTRUM_MAX_ORDER = 40
 
 
 def constants():
@@ -69,7 +85,8 @@ def constants():
             "infinite_eig_factor": INFINITE_EIG_FACTOR,
             "normal_rank_samples": NORMAL_RANK_SAMPLES, "normal_rank_seed": NORMAL_RANK_SEED,
             "exact_max_order": EXACT_MAX_ORDER, "exact_max_minors": EXACT_MAX_MINORS,
-            "list_limit": LIST_LIMIT}
+            "exact_spectrum_max_order": EXACT_SPECTRUM_MAX_ORDER,
+            **exact_spectrum.constants(), "list_limit": LIST_LIMIT}
 
 
 @dataclass(frozen=True)
@@ -225,32 +242,37 @@ def _exact_uncontrollable_poly(A, B):
     """The characteristic polynomial of the uncontrollable part of (A, B), exactly.
 
     charpoly(A) divided by the characteristic polynomial of A restricted to the exact
-    controllable subspace im [B, AB, ..., A^(n-1) B].
+    controllable subspace im [B, AB, ..., A^(n-1) B] (a basis from the reduced row echelon
+    form of the Krylov matrix, the restriction R from A V = V R), in rational arithmetic
+    (python-flint).
 
     Returns
     -------
     list of Fraction
         Coefficients, highest degree first ([1] when (A, B) is controllable).
     """
-    import sympy
+    from flint import fmpq_mat
 
-    s = sympy.Symbol("s")
-    Ae, Be = _exact_matrix(A), _exact_matrix(B)
-    n = Ae.shape[0]
+    Ae, Be = exact_spectrum.rational_matrix(A), exact_spectrum.rational_matrix(B)
+    n, m = Ae.nrows(), Be.ncols()
     blocks, power = [], Be
     for _ in range(n):
         blocks.append(power)
         power = Ae * power
-    basis = sympy.Matrix.hstack(*blocks).columnspace()
-    full = Ae.charpoly(s)
-    if not basis:
-        return _fractions(full)
-    V = sympy.Matrix.hstack(*basis)
-    restricted = (V.T * V).inv() * V.T * Ae * V
-    quotient, remainder = sympy.div(full.as_expr(), restricted.charpoly(s).as_expr(), s)
-    if remainder != 0:  # cannot happen: the restriction's polynomial divides charpoly(A)
+    krylov_t = fmpq_mat([[blk[i, j] for i in range(n)] for blk in blocks for j in range(m)])
+    echelon, rank = krylov_t.rref()
+    full = Ae.charpoly()
+    if rank == 0:
+        return exact_spectrum._fractions_of(full)
+    V = fmpq_mat([[echelon[k, i] for k in range(rank)] for i in range(n)])  # n x rank
+    Vt = V.transpose()
+    restricted = (Vt * V).solve(Vt * Ae * V)
+    if Ae * V != V * restricted:  # cannot happen: the Krylov space is A-invariant
+        raise ArithmeticError("exact controllable subspace is not invariant under A")
+    quotient, remainder = divmod(full, restricted.charpoly())
+    if not remainder.is_zero():  # cannot happen: the restriction's polynomial divides it
         raise ArithmeticError("exact controllable-subspace division left a remainder")
-    return _fractions(sympy.Poly(quotient, s))
+    return exact_spectrum._fractions_of(quotient)
 
 
 def _exact_zero_poly(A, E, C):
@@ -288,10 +310,17 @@ def _exact_zero_poly(A, E, C):
 
 
 def closed_lhp(A, tol=DEFAULT):
-    """(b): every eigenvalue of A has Re <= 0, up to the eigenvalue error of a defective A.
+    """(b): every eigenvalue of A has Re <= 0, decided on both sides of the axis.
 
     An eigenvalue of multiplicity k of a matrix perturbed by eps ||A|| moves by up to
-    (eps ||A||)^(1/k); with k <= n the band is (c n eps ||A||)^(1/n).
+    (eps ||A||)^(1/k); with k <= n the band is (c n eps ||A||)^(1/n). A computed eigenvalue
+    with Re > band proves an eigenvalue in the open right half plane (fails); every computed
+    real part < -band proves the open left half plane (holds). Otherwise some eigenvalue lies
+    within the band of the axis on one side or the other, and floating point cannot tell:
+    the eigenvalues of A as stored are then located exactly
+    (:func:`verify.exact_spectrum.eigenvalue_location`: the characteristic polynomial over
+    Q, factored, its roots counted right of, on and left of the axis) when
+    n <= ``EXACT_SPECTRUM_MAX_ORDER``; else the answer is None.
 
     Parameters
     ----------
@@ -302,26 +331,70 @@ def closed_lhp(A, tol=DEFAULT):
     Returns
     -------
     Condition
-        ``data`` holds the eigenvalues and the band.
+        ``data`` holds the eigenvalues and the band; after the exact test also ``n_rhp``,
+        ``n_axis``, ``n_lhp`` (counts with multiplicity, proved) and ``exact`` (the
+        irreducible factors and the located roots).
     """
     A = np.asarray(A, float)
+    n = A.shape[0]
     eigs = np.linalg.eigvals(A)
     band = _eigen_band(A, tol)
     worst = eigs[np.argmax(eigs.real)]
     letters = {"thm1": "(b)", "thm2": "(b)"}
     data = {"eigenvalues": [_c(z) for z in eigs], "band": band,
-            "max_real_part": float(worst.real), "rigor": "numerical"}
+            "max_real_part": float(worst.real), "rigor": "numerical",
+            "exact_spectrum_max_order": EXACT_SPECTRUM_MAX_ORDER}
     if worst.real > band:
         return Condition("closed_lhp", False,
                          f"A has the eigenvalue {complex(worst):.6g} in the open right half plane",
                          letters, data)
-    if worst.real > 0:
+    if worst.real < -band:
+        return Condition("closed_lhp", True,
+                         f"largest real part of eig(A) is {worst.real:.3g} < -{band:.1e} (the "
+                         "band)", letters, data)
+    count = int(np.sum(np.abs(eigs.real) <= band))
+    near = (f"{count} computed eigenvalue(s) within the error band {band:.1e} of the axis "
+            f"(the largest real part {worst.real:.3g}, at {_fmt(worst)})")
+    if n > EXACT_SPECTRUM_MAX_ORDER:
         return Condition("closed_lhp", None,
-                         f"the eigenvalue {complex(worst):.6g} is within the error band {band:.1e}"
-                         " of the axis", letters, data)
+                         f"{near}: undecidable in float64, and n = {n} > "
+                         f"{EXACT_SPECTRUM_MAX_ORDER} is too large for the exact test",
+                         letters, data)
+    _, loc = exact_spectrum.eigenvalue_location(A)
+    if loc is None:
+        return Condition("closed_lhp", None,
+                         f"{near}: the exact test could not separate a real part from 0 at "
+                         f"{exact_spectrum.ROOT_MAX_PREC} bits", letters, data)
+    if loc.degree != n:  # cannot happen: charpoly(A) has degree n
+        raise ArithmeticError(f"exact characteristic polynomial of degree {loc.degree} != {n}")
+    data.update({"rigor": "symbolic", "n_rhp": loc.rhp, "n_axis": loc.axis, "n_lhp": loc.lhp,
+                 "exact": loc.to_dict(),
+                 "method": "eigenvalues in float64; within the band, the exact characteristic "
+                           "polynomial factored over Q, axis roots by Sturm sequences, the "
+                           "others by rigorous root isolation (python-flint)"})
+    if loc.rhp:
+        return Condition("closed_lhp", False,
+                         f"{near}; exactly, A as stored has {loc.rhp} eigenvalue(s) in the open "
+                         f"right half plane ({_roots_text(loc, 'rhp')})", letters, data)
+    on_axis = f" ({_roots_text(loc, 'axis')})" if loc.axis else ""
     return Condition("closed_lhp", True,
-                     f"largest real part of eig(A) is {worst.real:.3g} (band {band:.1e})",
-                     letters, data)
+                     f"{near}; exactly, no eigenvalue of A lies in the open right half plane: "
+                     f"{loc.axis} on the imaginary axis{on_axis}, {loc.lhp} in the open left "
+                     "half plane", letters, data)
+
+
+def _roots_text(loc, side):
+    """The distinct roots of one side of a RootLocation for a reason, with multiplicities."""
+    parts = []
+    for r in loc.roots:
+        if r["side"] == side:
+            z = complex(*r["value"])
+            mult = (f" (multiplicity {r['multiplicity']})" if r["multiplicity"] > 1
+                    else "")
+            parts.append(f"{_fmt(z)}{mult}")
+    cut = parts[:LIST_LIMIT]
+    more = f", ... ({len(parts) - LIST_LIMIT} more)" if len(parts) > LIST_LIMIT else ""
+    return ", ".join(cut) + more
 
 
 # ------------------------------------------------------------------ (c)/(d) spanning tree
@@ -383,7 +456,15 @@ def _pbh_modes(A, G, side, band, G_units=None):
 
 
 def _pbh(A, G, side, tol, name, letters):
-    """The PBH test of stabilizability (side "left") or detectability (side "right")."""
+    """The PBH test of stabilizability (side "left") or detectability (side "right").
+
+    Two-sided: a mode counts as kept by floating point only when its eigenvalue has
+    Re < -band (certainly in the open left half plane) or its PBH singular value exceeds
+    the rank band ``rtol + band``: the singular value at the exact eigenvalue differs from
+    the one at the computed eigenvalue by at most their distance (Weyl), which the band
+    bounds. Every other mode is only possibly lost, on either side of the axis; the question
+    is then settled exactly (:func:`_pbh_exact`), or undecidable when the model is too large.
+    """
     A, G = np.asarray(A, float), np.asarray(G, float)
     n = A.shape[0]
     band = _eigen_band(A, tol)
@@ -393,22 +474,19 @@ def _pbh(A, G, side, tol, name, letters):
     scale = max(np.linalg.norm(np.hstack([A, Gs]) if side == "left" else np.vstack([A, Gs]),
                                2), 1.0)
     rtol = _rank_tol(n, scale)
+    rank_band = rtol + band
     modes = _pbh_modes(A, G, side, band, Gs)
-    lost = [m for m in modes if m["sigma_min"] <= rtol]
-    data = {"band": band, "rank_tolerance": rtol, "rank_factor": RANK_FACTOR,
-            "scale": scale, "rigor": "numerical",
+    doubtful = [m for m in modes if m["sigma_min"] <= rank_band]
+    data = {"band": band, "rank_tolerance": rtol, "rank_band": rank_band,
+            "rank_factor": RANK_FACTOR, "scale": scale, "rigor": "numerical",
             "modes": [{"eigenvalue": _c(m["eigenvalue"]), "sigma_min": m["sigma_min"],
                        "vector": [_c(x) for x in m["vector"]],
-                       "coupling": m["coupling"]} for m in modes]}
+                       "coupling": m["coupling"]} for m in modes],
+            "doubtful_modes": [_c(m["eigenvalue"]) for m in doubtful][:LIST_LIMIT]}
     data["sigma_min"] = min((m["sigma_min"] for m in modes), default=None)
     words = _PBH_WORDS[side]
-    unstable = [m for m in lost if m["eigenvalue"].real > band]
-    if unstable:
-        return Condition(name, False, _lost_mode_reason(unstable[0], words, rtol), letters,
-                         data)
-    gray = [m for m in lost if abs(m["eigenvalue"].real) <= band]
-    if gray:
-        return _pbh_exact(A, G, side, gray[0], words, rtol, band, name, letters, data)
+    if doubtful:
+        return _pbh_exact(A, G, side, doubtful, words, rtol, band, name, letters, data)
     if not modes:
         return Condition(name, True, f"every eigenvalue of A has Re < -{band:.1e}: nothing to "
                          "test", letters, data)
@@ -417,52 +495,89 @@ def _pbh(A, G, side, tol, name, letters):
         name, True,
         f"rank {words['matrix']} = n = {n} at every eigenvalue with Re >= -{band:.1e} "
         f"(smallest singular value {worst['sigma_min']:.3g} at lambda = "
-        f"{_fmt(worst['eigenvalue'])}, rank tolerance {rtol:.1e})", letters, data)
+        f"{_fmt(worst['eigenvalue'])} > the rank band {rank_band:.1e} = rank tolerance "
+        f"{rtol:.1e} + eigenvalue band {band:.1e})", letters, data)
 
 
 _PBH_WORDS = {
-    "left": {"matrix": "[A - lambda I, B]", "mode": "uncontrollable",
-             "vector": "left eigenvector q with q'A = lambda q'", "coupling": "|q'B|",
-             "symbol": "q"},
-    "right": {"matrix": "[A - lambda I; C]", "mode": "unobservable",
-              "vector": "eigenvector v with A v = lambda v", "coupling": "|C v|",
-              "symbol": "v"},
+    "left": {"matrix": "[A - lambda I, B]", "mode": "uncontrollable", "kept": "controllable",
+             "pair": "(A, B)", "vector": "left eigenvector q with q'A = lambda q'",
+             "coupling": "|q'B|", "symbol": "q", "columns": "m"},
+    "right": {"matrix": "[A - lambda I; C]", "mode": "unobservable", "kept": "observable",
+              "pair": "(C, A)", "vector": "eigenvector v with A v = lambda v",
+              "coupling": "|C v|", "symbol": "v", "columns": "p"},
 }
 
 
-def _lost_mode_reason(mode, words, rtol):
+def _mode_side(lam, band):
+    if lam.real > band:
+        return "Re > 0"
+    return f"within {band:.1e} of the imaginary axis"
+
+
+def _lost_mode_reason(mode, words, rank_band, where):
     lam = mode["eigenvalue"]
-    return (f"{words['mode']} mode at lambda = {_fmt(lam)} (Re >= 0): {words['vector']}, "
+    return (f"{words['mode']} mode at lambda = {_fmt(lam)} ({where}): {words['vector']}, "
             f"{words['symbol']} = {_vec(mode['vector'])}, "
             f"{words['coupling']} = {mode['coupling']:.1e}; "
             f"smallest singular value of {words['matrix']} is {mode['sigma_min']:.1e} "
-            f"<= {rtol:.1e}")
+            f"<= {rank_band:.1e}")
 
 
-def _pbh_exact(A, G, side, mode, words, rtol, band, name, letters, data):
-    """Settle a lost mode within the band of the axis in exact arithmetic, if small enough."""
+def _pbh_exact(A, G, side, doubtful, words, rtol, band, name, letters, data):
+    """Settle possibly lost modes exactly: the uncontrollable (unobservable) part of the data
+    as stored, and where its roots lie (:func:`verify.exact_spectrum.root_location`).
+
+    Stabilizable (detectable) iff that part's characteristic polynomial has every root in
+    the open left half plane; the answer is None when n + columns > ``EXACT_MAX_ORDER``.
+    """
     n = A.shape[0]
-    near = (f"{words['mode']} to within rounding at lambda = {_fmt(mode['eigenvalue'])}, "
-            f"within the band {band:.1e} of the axis")
-    if n + G.shape[1 if side == "left" else 0] > EXACT_MAX_ORDER:
-        return Condition(name, None, f"{near}: too large for the exact test", letters, data)
+    rank_band = data["rank_band"]
+    lead = max(doubtful, key=lambda m: m["eigenvalue"].real)
+    others = f" (and {len(doubtful) - 1} more)" if len(doubtful) > 1 else ""
+    near = (f"{words['mode']} to within rounding at lambda = {_fmt(lead['eigenvalue'])} "
+            f"({_mode_side(lead['eigenvalue'], band)}){others}: smallest singular value of "
+            f"{words['matrix']} {lead['sigma_min']:.1e} <= the rank band {rank_band:.1e} "
+            f"(rank tolerance {rtol:.1e} + eigenvalue band {band:.1e})")
+    cols = G.shape[1 if side == "left" else 0]
+    if n + cols > EXACT_MAX_ORDER:
+        return Condition(name, None, f"{near}: undecidable in float64, and n + "
+                         f"{words['columns']} = {n + cols} > {EXACT_MAX_ORDER} is too large for "
+                         "the exact test", letters, data)
     poly = (_exact_uncontrollable_poly(A, G) if side == "left"
             else _exact_uncontrollable_poly(A.T, G.T))
     data["exact_lost_poly"] = [str(c) for c in poly]
-    data["method"] = "PBH in float64; the mode near the axis settled exactly (sympy)"
-    if len(poly) == 1:
-        return Condition(name, None, f"{near}, yet exactly {words['mode'][2:]} for the data as "
-                         "stored: the answer depends on the last bits of the data", letters,
-                         data)
-    data["rigor"] = "symbolic"
+    loc = exact_spectrum.root_location(poly)
+    if loc is None:
+        return Condition(name, None, f"{near}: the exact test could not separate a real part "
+                         f"from 0 at {exact_spectrum.ROOT_MAX_PREC} bits", letters, data)
+    if loc.hurwitz != hurwitz_exact(poly):  # two exact methods; cannot disagree
+        raise ArithmeticError("root location and Routh array disagree on the "
+                              f"{words['mode']} part")
+    data.update({"rigor": "symbolic", "n_rhp": loc.rhp, "n_axis": loc.axis,
+                 "n_lhp": loc.lhp, "exact": loc.to_dict(),
+                 "method": f"PBH in float64; the possibly {words['mode']} modes settled "
+                           f"exactly (the {words['mode']} part of the data as stored, its "
+                           "roots located by python-flint)"})
     degree = len(poly) - 1
-    if hurwitz_exact(poly):
-        return Condition(name, True, f"{near}; exactly, the {degree} {words['mode']} mode(s) "
-                         "lie in the open left half plane (Routh array of their polynomial)",
+    if degree == 0:
+        return Condition(name, True, f"{near}; yet exactly {words['pair']} is "
+                         f"{words['kept']} for the data as stored (no {words['mode']} part)",
                          letters, data)
-    return Condition(name, False, _lost_mode_reason(mode, words, rtol).replace(
-        "(Re >= 0)", "(on the imaginary axis)") + f"; exactly, the {words['mode']} part has "
-        f"a root with Re >= 0 (Routh array of its degree-{degree} polynomial)", letters, data)
+    if loc.hurwitz:
+        return Condition(name, True, f"{near}; exactly, the {degree} {words['mode']} mode(s) "
+                         f"all lie in the open left half plane ({_roots_text(loc, 'lhp')})",
+                         letters, data)
+    bad = loc.on_side("rhp") + loc.on_side("axis")
+    named = min(doubtful, key=lambda m: min(abs(m["eigenvalue"] - z) for z in bad))
+    nearest = min(bad, key=lambda z: abs(named["eigenvalue"] - z))
+    where = "Re > 0" if nearest.real > 0 else "on the imaginary axis"
+    listed = "; ".join(f"{k}: {_roots_text(loc, key)}" for k, key in
+                       (("Re > 0", "rhp"), ("on the axis", "axis")) if loc.on_side(key))
+    return Condition(name, False, _lost_mode_reason(named, words, rank_band, where) +
+                     f"; exactly, the {words['mode']} part (degree {degree}) has {loc.rhp} "
+                     f"root(s) with Re > 0 and {loc.axis} on the imaginary axis ({listed})",
+                     letters, data)
 
 
 def stabilizable(A, B, tol=DEFAULT):
@@ -470,10 +585,12 @@ def stabilizable(A, B, tol=DEFAULT):
 
     rank [A - lambda I, B] = n for every eigenvalue lambda of A with Re(lambda) >= -band,
     with band the eigenvalue error band of :func:`closed_lhp`; the rank is full when the
-    n-th singular value exceeds ``RANK_FACTOR * n * eps * max(||[A, B]||, 1)``. A lost rank
-    at Re(lambda) > band fails; within the band of the axis it is settled exactly (the
-    uncontrollable part's characteristic polynomial and the Routh array) when the model is
-    small, else undecidable.
+    n-th singular value exceeds the rank band ``RANK_FACTOR * n * eps * max(||[A, B]||, 1) +
+    band`` (the rank tolerance plus the possible distance of the computed eigenvalue from
+    the exact one). A mode at or under the rank band, on either side of the axis, is only
+    possibly uncontrollable: the question is then settled exactly (the uncontrollable part's
+    characteristic polynomial and where its roots lie) when n + m <= ``EXACT_MAX_ORDER``,
+    else undecidable.
 
     Parameters
     ----------
@@ -499,7 +616,8 @@ def detectable(A, C, tol=DEFAULT):
     """(a) of Theorem 2 (not a hypothesis of Theorem 1): (C, A) is detectable (PBH test).
 
     The dual of :func:`stabilizable`: rank [A - lambda I; C] = n for every eigenvalue with
-    Re(lambda) >= -band. An unobservable mode with Re >= 0 is also an invariant zero of
+    Re(lambda) >= -band, with the same two-sided rank band and exact fallback (n + p <=
+    ``EXACT_MAX_ORDER``). An unobservable mode with Re >= 0 is also an invariant zero of
     (A, E, C, 0) in the closed right half plane, so such a model fails (c) of Theorem 2 too.
 
     Parameters
@@ -671,11 +789,15 @@ def min_phase_left_invertible(A, E, C, tol=DEFAULT):
 
     Left invertible: the system matrix R(s) = [[A - sI, E], [C, 0]] has normal rank n + w
     (full column rank; impossible when p < w). Minimum phase: every invariant zero has
-    Re < 0; a zero on the imaginary axis makes the system non-minimum-phase. A computed zero
-    counts as on the axis when |Re| <= band = scale (RANK_FACTOR size eps)^(1/k), k the
-    number of zeros (the error of a k-fold zero); inside the band the question is settled
-    exactly (the gcd of the maximal minors and the Routh array) when the system is small,
-    else undecidable. The zeros come from :func:`invariant_zeros`.
+    Re < 0; a zero on the imaginary axis makes the system non-minimum-phase. Two-sided: a
+    computed zero with Re > band fails, all with Re < -band hold, where band = scale
+    (RANK_FACTOR size eps)^(1/k), k the number of zeros (the error of a k-fold zero); a zero
+    within the band on either side, or a normal rank found deficient to within the rank
+    tolerance, is settled exactly on the data as stored (the zero polynomial, gcd of the
+    maximal minors, and where its roots lie: :func:`verify.exact_spectrum.root_location`,
+    cross-checked by the Routh array) when n + w <= ``EXACT_MAX_ORDER``, else undecidable.
+    p < w is structural (never left invertible). The zeros come from
+    :func:`invariant_zeros`.
 
     Parameters
     ----------
@@ -714,16 +836,69 @@ def min_phase_left_invertible(A, E, C, tol=DEFAULT):
         return Condition("min_phase_left_invertible", None,
                          f"the reduction and the sampled normal rank ({z['normal_rank']} of "
                          f"{n + w}) disagree on left invertibility", letters, data)
-    if not z["left_invertible"]:
-        why = f" (p = {p} outputs < w = {w} disturbances)" if p < w else ""
+    if p < w:  # structural: the normal rank is at most n + p < n + w, whatever the entries
+        data["rigor"] = "symbolic"
         return Condition("min_phase_left_invertible", False,
                          f"(A, E, C, 0) is not left invertible: the system matrix has normal "
-                         f"rank {z['normal_rank']} < n + w = {n + w}{why}", letters, data)
+                         f"rank {z['normal_rank']} < n + w = {n + w} (p = {p} outputs < w = {w} "
+                         "disturbances)", letters, data)
+    if not z["left_invertible"]:
+        return _decide_deficient(A, E, C, z, letters, data)
     return _decide_zeros(A, E, C, zeros, band, letters, data)
 
 
+def _decide_deficient(A, E, C, z, letters, data):
+    """A normal rank found deficient in float64 (singular values at or under the rank
+    tolerance at every sample) is only possibly deficient: settle it exactly (every maximal
+    minor of the system matrix vanishes) when the system is small, else undecidable."""
+    name = "min_phase_left_invertible"
+    n, w = A.shape[0], E.shape[1]
+    lost = (f"the system matrix has normal rank {z['normal_rank']} < n + w = {n + w} to within "
+            f"the rank tolerance {z['rank_tolerance']:.1e}")
+    poly = _exact_zero_poly(A, E, C)
+    if poly is None:
+        return Condition(name, None, f"{lost}: undecidable in float64 (too large for the exact "
+                         "test)", letters, data)
+    data["exact_zero_poly"] = [str(c) for c in poly]
+    if not poly:
+        data["rigor"] = "symbolic"
+        return Condition(name, False, f"(A, E, C, 0) is not left invertible: {lost}; exactly, "
+                         "every maximal minor of the system matrix vanishes", letters, data)
+    return _exact_zero_decision(poly, f"{lost}, yet exactly it has full column normal rank "
+                                "(left invertible)", letters, data)
+
+
+def _exact_zero_decision(poly, near, letters, data):
+    """Minimum phase from the exact zero polynomial (a nonzero one): every root Re < 0."""
+    name = "min_phase_left_invertible"
+    loc = exact_spectrum.root_location(poly)
+    if loc is None:
+        return Condition(name, None, f"{near}: the exact test could not separate a real part "
+                         f"from 0 at {exact_spectrum.ROOT_MAX_PREC} bits", letters, data)
+    if loc.hurwitz != hurwitz_exact(poly):  # two exact methods; cannot disagree
+        raise ArithmeticError("root location and Routh array disagree on the zero polynomial")
+    data.update({"rigor": "symbolic", "n_rhp": loc.rhp, "n_axis": loc.axis, "n_lhp": loc.lhp,
+                 "exact": loc.to_dict()})
+    if loc.degree == 0:
+        return Condition(name, True, f"{near}; exactly, (A, E, C, 0) has no finite invariant "
+                         "zeros", letters, data)
+    if loc.hurwitz:
+        return Condition(name, True, f"{near}; exactly, all {loc.degree} invariant zero(s) lie "
+                         f"in the open left half plane ({_roots_text(loc, 'lhp')})", letters,
+                         data)
+    listed = "; ".join(f"{k}: {_roots_text(loc, key)}" for k, key in
+                       (("Re > 0", "rhp"), ("on the axis", "axis")) if loc.on_side(key))
+    return Condition(name, False, f"{near}; exactly, the zero polynomial has {loc.rhp} root(s) "
+                     f"with Re > 0 and {loc.axis} on the imaginary axis ({listed}): not "
+                     "minimum phase", letters, data)
+
+
 def _decide_zeros(A, E, C, zeros, band, letters, data):
-    """Minimum phase from the computed zeros, settling zeros inside the band exactly."""
+    """Minimum phase from the computed zeros, settling zeros inside the band exactly.
+
+    Two-sided: the largest real part > band fails, every real part < -band holds; a zero
+    within the band of the axis, on either side, is settled on the exact zero polynomial.
+    """
     name = "min_phase_left_invertible"
     if len(zeros) == 0:
         return Condition(name, True, "left invertible (normal rank n + w = "
@@ -742,17 +917,12 @@ def _decide_zeros(A, E, C, zeros, band, letters, data):
         return Condition(name, None, f"{near}: undecidable in float64 (too large for the exact "
                          "test)", letters, data)
     data["exact_zero_poly"] = [str(c) for c in poly]
-    data["rigor"] = "symbolic"
     if not poly:
+        data["rigor"] = "symbolic"
         return Condition(name, False, f"{near}; exactly, every maximal minor of the system "
                          "matrix vanishes: not left invertible for the data as stored", letters,
                          data)
-    if hurwitz_exact(poly):
-        return Condition(name, True, f"{near}; exactly, every zero lies in the open left half "
-                         "plane (Routh array of the zero polynomial)", letters, data)
-    return Condition(name, False, f"{near}: exactly, the zero polynomial has a root on the "
-                     "imaginary axis or to its right (Routh array): not minimum phase", letters,
-                     data)
+    return _exact_zero_decision(poly, near, letters, data)
 
 
 # ----------------------------------------------------------------------- (d)/(e) im E in im B
