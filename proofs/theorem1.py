@@ -6,11 +6,14 @@ e' = (I kron A - rho L-bar kron I) e + (Pi kron E) w; T3 = sI - I kron (A - rho 
 T2 = sI - (I kron A - rho L-bar kron I). Two Lyapunov inequalities with the certificates
 Theta0 = ||Pi||^2 ||X||^2 P^-1 / rho and Theta = P^-1 / rho bound the H2 norms of
 T3^-1 (Pi kron BX) and T3^-1 (I kron B); W2 bounds rho ||T2^-1||_Hinf; together they give
-||T_{w x-bar}||_H2 < M / rho.
+||T_{w x-bar}||_H2 < M / rho. This module holds the synchronization and Lyapunov steps and the
+statement; the H2 bounds are in proofs.theorem1_h2.
 """
 
 import numpy as np
 
+from proofs.cases import (NETWORK_SIZE_MAX_N, SEARCH_RHO, grid, hypotheses, not_applicable_case,
+                          result)
 from verify import claims, conditions, norms
 from verify.claims import Case, Rigor, Verdict
 from verify.errors import NotApplicableError, VerifyError
@@ -19,39 +22,16 @@ from verify.tolerances import EPS
 
 SYNC_USES = ("cond.stabilizable", "cond.closed_lhp", "cond.spanning_tree", "are.P",
              "lemma1.spectrum")
-# The bound claims are searched beyond the selection's grid, up to this cap, for the largest
-# ratio lhs / rhs (so that a violation, if there is one, is found).
-SEARCH_RHO_CAP = 1e6
-SEARCH_RHO = tuple(float(10 ** (k / 2)) for k in range(13))      # 1, 3.16, ..., 1e6
 # rho below 1 for the range claim (the Remark: "we can choose rho arbitrarily")
 LOW_RHO = tuple(float(x) for x in np.logspace(-3, 0, 13))
 BOUNDARY_REL_PRECISION = 1e-6
-# network-size checks (dense n(N-1) matrices) only up to this N
-NETWORK_SIZE_MAX_N = 30
+
+# the shared helpers (proofs.cases), under the names this module has always used
+_hypotheses, _grid, _not_applicable, _result = hypotheses, grid, not_applicable_case, result
 
 
 # ---------------------------------------------------------------------------------------------
-# shared helpers
-
-
-def _hypotheses(ws, graph, disturbance=False):
-    """The failing hypotheses for this graph (empty when all hold): a spanning tree and eig(A)
-    in the closed LHP for synchronization; with ``disturbance`` also im E in im B (the H2
-    claims use E = B X)."""
-    checks = [conditions.spanning_tree(graph), conditions.closed_lhp(ws.model.A, ws.tol)]
-    if disturbance:
-        checks.append(conditions.im_E_in_im_B(ws.model.B, ws.model.E))
-    return [c for c in checks if c.holds is False]
-
-
-def _grid(ws, extra=()):
-    """rho >= 1 of the selection, plus ``extra``, sorted."""
-    return sorted({r for r in ws.selection.rhos if r >= 1} | set(extra))
-
-
-def _not_applicable(graph, rho, failing):
-    return Case(graph.name, rho, None, None, None, Verdict.NOT_APPLICABLE,
-                extra={"reason": "hypothesis fails: " + failing[0].reason})
+# certificates
 
 
 def _certificate_case(graph_name, rho, cert, what, matrix=None):
@@ -69,47 +49,6 @@ def _certificate_case(graph_name, rho, cert, what, matrix=None):
         case.extra["reason"] = (f"{what} has {cert.unstable_count} unstable mode(s) "
                                 "(inertia of a checked Lyapunov solution)")
     return case
-
-
-def bound_case(graph, rho, lhs, rhs, rhs_error=0.0, extra=None):
-    """A case lhs < rhs where lhs is an enclosure (value, lower, upper): holds when
-    upper < rhs - rhs_error, violated when lower > rhs + rhs_error."""
-    value, lo, hi = lhs
-    if hi < rhs - rhs_error:
-        verdict = Verdict.HOLDS
-    elif lo > rhs + rhs_error:
-        verdict = Verdict.VIOLATED
-    else:
-        verdict = Verdict.INCONCLUSIVE
-    return Case(graph, rho, None, value, rhs, verdict, lhs_enclosure=[lo, hi],
-                rhs_enclosure=[rhs - rhs_error, rhs + rhs_error], extra=dict(extra or {}))
-
-
-def _fit_exponent(points):
-    """Least-squares k in value ~ c rho^-k over the last decade of points (rho, value)."""
-    pts = sorted((r, v) for r, v in points if v and v > 0)
-    if len(pts) < 2:
-        return None
-    tail = [(r, v) for r, v in pts if r >= pts[-1][0] / 10] or pts
-    if len(tail) < 2:
-        tail = pts[-2:]
-    slope = np.polyfit(np.log([r for r, _ in tail]), np.log([v for _, v in tail]), 1)[0]
-    return float(-slope)
-
-
-def _worst_ratio(cases):
-    ok = [c for c in cases if c.lhs is not None and c.rhs]
-    if not ok:
-        return None
-    w = max(ok, key=lambda c: c.lhs / c.rhs)
-    return {"graph": w.graph, "rho": w.rho, "ratio": w.lhs / w.rhs, "lhs": w.lhs, "rhs": w.rhs}
-
-
-def _result(ws, cid, cases, rigor, method, coverage, holds_reason, margin_kind="relative",
-            details=None):
-    return claims.summarize_cases(claims.REGISTRY[cid], cases, rigor, method=method,
-                                  coverage=coverage, tol=ws.tol, holds_reason=holds_reason,
-                                  margin_kind=margin_kind, details=details)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -186,10 +125,10 @@ def _gain_boundary(A, B, P, tol, lo=1e-6, hi=1.0):
 
 @claims.claim(
     "thm1.rho_range",
-    ref="Theorem 1 (mainthm2) part 2 (rho >= 1) and the closing Remark ('in the absence of "
-        "disturbance we can choose rho arbitrarily')",
-    statement="Protocol 1 synchronizes for every rho >= 1 (Theorem 1) and, without "
-              "disturbance, for every rho > 0 (Remark).",
+    ref="the closing Remark ('in the absence of disturbance we can choose rho arbitrarily'); "
+        "not a step of Theorem 1's proof, so outside the theorem's verdict",
+    statement="Without disturbance, Protocol 1 synchronizes for every rho > 0 (the Remark), "
+              "beyond Theorem 1's rho >= 1.",
     uses=("thm1.sync",))
 def thm1_rho_range(ws):
     """The set of rho > 0 with synchronization: graph-free, A - rho BB'P must be Hurwitz
@@ -472,283 +411,21 @@ def thm1_theta(ws):
     return _theta_claim(ws, "thm1.theta", "B")
 
 
-# ---------------------------------------------------------------------------------------------
-# the H2 bounds of the proof
-
-
-def _scaled_enclosure(h2, factor):
-    return (h2.value * factor, h2.lower * factor, h2.upper * factor)
-
-
-def _t3_cases(ws, which):
-    """True ||T3^-1 (Pi kron BX)||_H2 or ||T3^-1 (I kron B)||_H2 (network size) against the
-    paper's bound, on every graph and rho of the grid and the search ladder.
-
-    The Gramian of I kron Acl driven by Pi kron BX is (Pi Pi') kron W1, so the network norm
-    is sqrt(tr(Pi Pi')) = sqrt(2 (N - 1)) times the agent's (sqrt(N - 1) for I kron B)."""
-    cases = []
-    for graph in ws.graphs:
-        failing = _hypotheses(ws, graph, disturbance=True)
-        if failing:
-            cases.append(_not_applicable(graph, None, failing))
-            continue
-        Pi = np.asarray(graph.pi(), float)
-        for rho in _grid(ws, SEARCH_RHO):
-            model, P, X, Acl = _agent_data(ws, rho)
-            n_pinv = np.linalg.norm(np.linalg.inv(P), 2)
-            tr_pinv = np.trace(np.linalg.inv(P))
-            if which == "PiBX":
-                Bin, factor = model.B @ X, np.sqrt(np.trace(Pi @ Pi.T))
-                c = np.linalg.norm(Pi, 2) ** 2 * np.linalg.norm(X, 2) ** 2
-                rhs, corrected = c * n_pinv / rho, (graph.N - 1) * c * tr_pinv / rho
-            else:
-                Bin, factor = model.B, np.sqrt(graph.N - 1)
-                rhs, corrected = n_pinv / rho, (graph.N - 1) * tr_pinv / rho
-            h2 = norms.h2_norm(Acl, Bin, np.eye(model.n), ws.tol)
-            case = bound_case(graph.name, rho, _scaled_enclosure(h2, factor), rhs,
-                              1e-12 * rhs, extra={"agent_norm": h2.value})
-            case.extra["corrected_bound_squared"] = corrected
-            case.extra["corrected_holds"] = bool((h2.upper * factor) ** 2 < corrected)
-            case.extra["reason"] = (f"true {h2.value * factor:.4g} vs bound {rhs:.4g} "
-                                    f"(ratio {h2.value * factor / rhs:.3g}); agent-size norm "
-                                    f"{h2.value:.4g}")
-            cases.append(case)
-    return cases
-
-
-def _t3_result(ws, cid, which):
-    cases = _t3_cases(ws, which)
-    agent_exponent = _fit_exponent([(c.rho, c.extra["agent_norm"]) for c in cases])
-    corrected_ok = all(c.extra["corrected_holds"] for c in cases)
-    details = {"worst_ratio": _worst_ratio(cases), "decay_exponent": agent_exponent,
-               "search_cap": SEARCH_RHO_CAP,
-               "corrected_statement": (
-                   "||T3^-1 (Pi kron BX)||_H2^2 < (N-1) ||Pi||^2 ||X||^2 tr(P^-1) / rho"
-                   if which == "PiBX" else "||T3^-1 (I kron B)||_H2^2 < (N-1) tr(P^-1) / rho"),
-               "corrected_holds_on_every_case": corrected_ok}
-    result = _result(
-        ws, cid, cases, Rigor.NUMERICAL,
-        method="H2 norm from the Gramian (with its error bound) of the agent system, times "
-               "the exact Kronecker factor sqrt(tr(Pi Pi')) or sqrt(N-1)",
-        coverage=f"{len(ws.graphs)} graph(s) x rho in the grid and the ladder 1..{SEARCH_RHO_CAP:g}",
-        holds_reason="the true norm is below the paper's bound on every case", details=details)
-    if result.verdict is Verdict.VIOLATED:
-        result.reason = (f"{result.reason}. The norm decays like rho^-{agent_exponent:.3g}, "
-                         "the bound like rho^-1: the proof bounds the squared norm by a trace; "
-                         f"corrected: {details['corrected_statement']} "
-                         f"({'holds' if corrected_ok else 'FAILS'} on every case)")
-    return result
-
-
-@claims.claim(
-    "thm1.h2_T3_PiBX",
-    ref="proof of Theorem 1, via [stoorvogel-saberi-zhang-liu-ejc, Lemma 3]",
-    statement="||T3^-1 (Pi kron BX)||_H2 < ||Pi||^2 ||X||^2 ||P^-1|| / rho for rho >= 1.",
-    uses=("thm1.theta0",))
-def thm1_h2_T3_PiBX(ws):
-    return _t3_result(ws, "thm1.h2_T3_PiBX", "PiBX")
-
-
-@claims.claim(
-    "thm1.h2_T3_B",
-    ref="proof of Theorem 1 (and of Theorem 2)",
-    statement="||T3^-1 (I kron B)||_H2 < ||P^-1|| / rho for rho >= 1.",
-    uses=("thm1.theta",))
-def thm1_h2_T3_B(ws):
-    return _t3_result(ws, "thm1.h2_T3_B", "B")
-
-
-@claims.claim(
-    "thm1.W2",
-    ref="proof of Theorem 1: 'since L-bar is invertible, there exists W2 > 0 such that "
-        "||T2^-1||_Hinf <= W2 / rho'",
-    statement="W2 = sup over rho >= 1 of rho ||T2^-1||_Hinf is finite.",
-    uses=("thm1.hurwitz_T2",))
-def thm1_W2(ws):
-    cases, values = [], {}
-    for graph in ws.graphs:
-        if _hypotheses(ws, graph):
-            cases.append(_not_applicable(graph, None, _hypotheses(ws, graph)))
-            continue
-        w = ws.W2(graph)
-        values[graph.name] = w.summary()
-        case = Case(graph.name, w.rho if np.isfinite(w.rho) else None, None, w.upper, np.inf,
-                    Verdict.HOLDS, lhs_enclosure=[w.lower, w.upper],
-                    extra={"epsilon_at_sup": w.epsilon,
-                           "reason": f"W2 in [{w.lower:.6g}, {w.upper:.6g}], the sup at "
-                                     f"epsilon = 1/rho = {w.epsilon:.3g}"})
-        cases.append(case)
-    result = _result(
-        ws, "thm1.W2", cases, Rigor.NUMERICAL,
-        method="H-infinity intervals of (sI - eps I kron A + L-bar kron I)^-1 on a grid of "
-               "eps = 1/rho in [0, 1], refined by golden-section search; a sup over a "
-               "continuum sampled, not enclosed",
-        coverage=f"{len(values)} graph(s), eps in [0, 1] ({EPSILON_GRID_LABEL})",
-        holds_reason="finite on every graph: " + "; ".join(
-            f"{g}: W2 = {v['upper']:.6g} at rho = {v['rho_at_sup']}" for g, v in values.items()),
-        details={"W2": values})
-    result.margin, result.margin_kind = None, "relative"
-    return result
-
-
-EPSILON_GRID_LABEL = "25 log-spaced points from 1e-6 to 1 and the limit eps -> 0"
-
-
-# ---------------------------------------------------------------------------------------------
-# the final bound and the qualitative claim
-
-
-FINAL_BOUND_REL_ERROR = 1e-9   # relative error of the bound's constant (sums of norms)
-
-
-def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=None):
-    """The two cases of a final H2 bound (thm1.bound_M, thm2.bound_W): the stacked x-bar and
-    the largest pairwise x_i - x_j (from the same Gramian), each against ``rhs`` and, as
-    ``corrected_holds``, against the corrected bound."""
-    from verify.records import pairwise_h2
-
-    base = dict(extra or {})
-    case = bound_case(graph.name, rho, (h2.value, h2.lower, h2.upper), rhs,
-                      FINAL_BOUND_REL_ERROR * rhs,
-                      extra={**base, "output": "x-bar (stacked, node N as reference)"})
-    scale = h2.residual / (1 - h2.certificate.residual)
-    vals, lo, hi = pairwise_h2(h2.gramian, h2.certificate.Y, scale, graph.N, n)
-    arg = max(vals, key=vals.get)
-    pair = bound_case(graph.name, rho, (vals[arg], lo[arg], hi[arg]), rhs,
-                      FINAL_BOUND_REL_ERROR * rhs,
-                      extra={**base, "output": f"pairwise x_{arg[0]} - x_{arg[1]} (the "
-                                               "largest pair)", "pair": list(arg)})
-    for c, upper in ((case, h2.upper), (pair, hi[arg])):
-        c.extra.update({name: constant, "corrected_bound": corrected,
-                        "corrected_holds": bool(upper < corrected), "ratio": c.lhs / rhs,
-                        "reason": f"{c.extra['output']}: H2 {c.lhs:.4g} vs {name}/rho "
-                                  f"{rhs:.4g} (ratio {c.lhs / rhs:.3g})"})
-    return case, pair
-
-
-def _bound_M_cases(ws):
-    cases = []
-    for graph in ws.graphs:
-        failing = _hypotheses(ws, graph, disturbance=True)
-        if failing:
-            cases.append(_not_applicable(graph, None, failing))
-            continue
-        const = ws.constants(graph)
-        for rho in _grid(ws, SEARCH_RHO):
-            try:
-                h2 = ws.h2("full", graph, rho)
-            except VerifyError as exc:
-                cases.append(Case(graph.name, rho, None, None, const["M"] / rho,
-                                  Verdict.INCONCLUSIVE, extra={"reason": str(exc)}))
-                continue
-            rhs = const["M"] / rho
-            corrected = const["M_corrected"] / np.sqrt(rho)
-            case, pair = final_bound_cases(graph, rho, h2, ws.model.n, rhs, corrected, "M",
-                                           const["M"])
-            cases.extend([case, pair])
-    return cases
-
-
-@claims.claim(
-    "thm1.bound_M",
-    ref="Theorem 1 (mainthm2), end of the proof: ||T_{w(x_i - x_j)}||_H2 < M / rho",
-    statement="||T_{w x-bar}||_H2 < M / rho (and for the pairwise x_i - x_j) for rho >= 1, "
-              "M = ||P^-1|| ||Pi|| (||Pi|| ||X||^2 + W2 ||B'P|| ||BX||).",
-    uses=("thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2", "thm1.hurwitz_A_rhoBBP",
-          "thm1.hurwitz_T2"))
-def thm1_bound_M(ws):
-    cases = _bound_M_cases(ws)
-    ratios = [(c.rho, c.extra["ratio"]) for c in cases if "ratio" in c.extra
-              and c.extra["output"].startswith("x-bar")]
-    growth = _fit_exponent([(r, 1 / q) for r, q in ratios])  # ratio ~ rho^growth
-    corrected_ok = all(c.extra.get("corrected_holds", True) for c in cases)
-    details = {
-        "constants": {g.name: ws.constants(g) for g in ws.graphs
-                      if not _hypotheses(ws, g, disturbance=True)},
-        "worst_ratio": _worst_ratio(cases), "search_cap": SEARCH_RHO_CAP,
-        "ratio_growth_exponent": growth,
-        "corrected_statement": "||T_{w x-bar}||_H2 < M_c / sqrt(rho), M_c = ||Pi|| "
-                               "sqrt((N-1) tr(P^-1)) (||X|| + W2 ||B'P|| ||BX||)",
-        "corrected_holds_on_every_case": corrected_ok}
-    result = _result(
-        ws, "thm1.bound_M", cases, Rigor.NUMERICAL,
-        method="true H2 norms (Gramian of the sync-error realization, with error bounds) of "
-               "x-bar and of the largest pairwise difference against M / rho, M from W2's "
-               "upper value",
-        coverage=f"{len(ws.graphs)} graph(s) x rho in the grid and the ladder "
-                 f"1..{SEARCH_RHO_CAP:g}, 2 outputs",
-        holds_reason="below M / rho on every case; the largest ratio is "
-                     f"{details['worst_ratio']['ratio']:.3g}" if details["worst_ratio"] else "",
-        details=details)
-    if result.verdict is Verdict.VIOLATED:
-        w = details["worst_ratio"]
-        result.reason = (f"{result.reason}. The ratio H2 / (M/rho) grows like rho^"
-                         f"{details['ratio_growth_exponent']:.3g} (largest {w['ratio']:.3g} at "
-                         f"{w['graph']}, rho = {w['rho']:g}); corrected: "
-                         f"{details['corrected_statement']} ({'holds' if corrected_ok else 'FAILS'}"
-                         " on every case)")
-    return result
-
-
-def h2_series(ws, graph, protocol="full"):
-    """(rho, ||T_{w x-bar}||_H2) over the grid and the search ladder, where computable."""
-    series = []
-    for rho in _grid(ws, SEARCH_RHO):
-        try:
-            series.append((rho, ws.h2(protocol, graph, rho).value))
-        except VerifyError:
-            continue
-    return series
-
-
-@claims.claim(
-    "thm1.almost",
-    ref="Theorem 1 (mainthm2) part 2: 'for any gamma > 0, the H2 norm from w to x_i - x_j is "
-        "less than gamma by choosing rho sufficiently large'",
-    statement="||T_{w(x_i - x_j)}||_H2 tends to 0 as rho grows.",
-    uses=("thm1.sync",))
-def thm1_almost(ws):
-    cases, fits = [], {}
-    for graph in ws.graphs:
-        failing = _hypotheses(ws, graph, disturbance=True)
-        if failing:
-            cases.append(_not_applicable(graph, None, failing))
-            continue
-        series = h2_series(ws, graph)
-        k = _fit_exponent(series)
-        fits[graph.name] = {"exponent": k, "h2": series}
-        tail = [v for r, v in series if r >= series[-1][0] / 10] if series else []
-        decreasing = all(a > b for a, b in zip(tail, tail[1:]))
-        verdict = Verdict.HOLDS if k is not None and k > 0 and decreasing else \
-            Verdict.INCONCLUSIVE
-        cases.append(Case(graph.name, series[-1][0] if series else None, None,
-                          series[-1][1] if series else None, None, verdict,
-                          extra={"decay_exponent": k, "reason":
-                                 f"H2 ~ rho^-{k:.3g} over the last decade" if k else
-                                 "too few points"}))
-    return _result(
-        ws, "thm1.almost", cases, Rigor.NUMERICAL,
-        method="H2 norms of x-bar over the rho grid and ladder; least-squares decay exponent "
-               "over the last decade; the corrected bound M_c / sqrt(rho) (thm1.bound_M) "
-               "tends to 0",
-        coverage=f"{len(ws.graphs)} graph(s) x rho up to {SEARCH_RHO_CAP:g}",
-        holds_reason="the H2 norm decreases to 0: " + ", ".join(
-            f"{g}: ~rho^-{v['exponent']:.3g}" for g, v in fits.items() if v["exponent"]),
-        details={"fits": fits})
-
-
-STEPS = ("thm1.sync", "thm1.rho_range", "thm1.hurwitz_A_rhoBBP", "thm1.hurwitz_T2",
-         "thm1.theta0", "thm1.theta", "thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2",
-         "thm1.bound_M", "thm1.almost")
-STATEMENT = ("thm1.sync", "thm1.almost")
+# Part 1's "only if": the necessity of each condition (proofs.necessity). The closing Remark
+# (thm1.rho_range, rho < 1) is not a step of the proof and stays outside the theorem.
+NECESSITY = ("nec.stabilizable", "nec.closed_lhp", "nec.spanning_tree", "nec.imE_in_imB")
+STEPS = ("thm1.sync", "thm1.hurwitz_A_rhoBBP", "thm1.hurwitz_T2", "thm1.theta0", "thm1.theta",
+         "thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2", "thm1.bound_M", "thm1.almost")
+STATEMENT = ("thm1.sync", "thm1.almost") + NECESSITY
 
 
 @claims.claim(
     "thm1",
     ref="Theorem 1 (mainthm2)",
-    statement="Protocol 1 solves the scale-free H2-ASSWLIE problem: synchronization for every "
+    statement="Part 1: the problem is solvable only if (a)-(d) hold (the nec.* claims); part 2: "
+              "Protocol 1 solves the scale-free H2-ASSWLIE problem: synchronization for every "
               "rho >= 1 and H2 almost synchronization as rho grows; proved by the steps listed "
               "in uses.",
-    uses=SYNC_USES + ("cond.imE_in_imB",) + STEPS)
+    uses=SYNC_USES + ("cond.imE_in_imB",) + NECESSITY + STEPS)
 def thm1(ws):
     return claims.statement_result(claims.REGISTRY["thm1"], ws.results, STATEMENT)

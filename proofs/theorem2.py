@@ -34,10 +34,10 @@ moved between input and output, and s = a sigma.
 
 import numpy as np
 
-from proofs.theorem1 import (FINAL_BOUND_REL_ERROR, NETWORK_SIZE_MAX_N, SEARCH_RHO,
-                             SEARCH_RHO_CAP, _fit_exponent, final_bound_cases,
-                             _hypotheses, _result, _worst_ratio, bound_case, graph_free_argument)
-from verify import claims, norms
+from proofs.cases import (FINAL_BOUND_REL_ERROR, NETWORK_SIZE_MAX_N, SEARCH_RHO, hypotheses,
+                          result, worst_ratio)
+from proofs.theorem1 import graph_free_argument
+from verify import claims, norms, tail
 from verify.claims import Case, Rigor, Verdict
 from verify.errors import NotApplicableError, UntrustworthyError, VerifyError
 from verify.lyapunov import balance, hurwitz_certificate, norm2_upper
@@ -91,8 +91,10 @@ TOLERANCES = {
     "bound_rel_error": BOUND_REL_ERROR, "hinf_agreement": HINF_AGREEMENT,
     "factorization_s": [str(s) for s in FACTORIZATION_S],
     "factorization_factor": FACTORIZATION_FACTOR,
-    "network_size_max_n": NETWORK_SIZE_MAX_N, "search_rho_cap": SEARCH_RHO_CAP,
+    "network_size_max_n": NETWORK_SIZE_MAX_N, "search_rho": list(SEARCH_RHO),
+    "tail": tail.constants(),
 }
+_hypotheses, _result, _worst_ratio = hypotheses, result, worst_ratio
 
 
 # ---------------------------------------------------------------------------------------------
@@ -634,6 +636,27 @@ def _identity_float(A, C, E, Q, rho, delta):
             "reason": f"(1) identity residual {rel:.1e} (float64, relative to its terms)"}
 
 
+# Steps (2) and (3) of V0 are identities, true for every input (a Gram matrix is positive
+# semidefinite; the 2-norm is submultiplicative): their evaluation checks the toolkit's own
+# algebra, never the paper, and is not counted as evidence. Only step (1), which fails when
+# Q_rho does not solve (arespecial3), can decide the claim.
+IDENTITY_STEPS = ("young", "norm_product")
+
+
+def v0_verdict(steps):
+    """The verdict of a V0 case: step (1) decides; an identity step whose evaluation falls
+    outside its rounding band means the toolkit's own algebra is off (inconclusive), never
+    a violation of the paper."""
+    for name in IDENTITY_STEPS:
+        steps[name]["kind"] = "identity (not counted as evidence)"
+    steps["identity"]["kind"] = "check"
+    broken = [n for n in IDENTITY_STEPS if steps[n]["verdict"] is not Verdict.HOLDS]
+    decided = steps["identity"]["verdict"]
+    if broken and decided is Verdict.HOLDS:
+        return Verdict.INCONCLUSIVE
+    return decided
+
+
 def v0_case(ws, graph, rho, spec):
     try:
         delta, how, _ = resolve(ws, rho, spec)
@@ -647,11 +670,11 @@ def v0_case(ws, graph, rho, spec):
     if graph.N <= NETWORK_SIZE_MAX_N:
         steps["young"] = young_check(Lbar, Pi, ident["Qinv_E"])
     else:
-        steps["young"] = {"verdict": Verdict.HOLDS, "reason": (
+        steps["young"] = {"verdict": Verdict.HOLDS, "evaluated": False, "reason": (
             f"(2) N > {NETWORK_SIZE_MAX_N}: D = H'H by the Kronecker mixed-product rule "
-            "(exact); the network-size check is skipped")}
+            "(an identity); not evaluated at network size")}
     steps["norm_product"] = norm_product_check(Lbar, Pi)
-    verdict = claims.combine([s["verdict"] for s in steps.values()])
+    verdict = v0_verdict(steps)
     extra = {"delta_spec": spec, "delta_how": how,
              "steps": {k: {kk: (vv.value if isinstance(vv, Verdict) else vv)
                            for kk, vv in v.items()} for k, v in steps.items()},
@@ -660,7 +683,8 @@ def v0_case(ws, graph, rho, spec):
                                   "e-bar <= 0 (C'C is a Gram matrix), of norm "
                                   f"{ident['dropped_term']:.3g}")}
     bad = [s["reason"] for s in steps.values() if s["verdict"] is not Verdict.HOLDS]
-    extra["reason"] = "; ".join(bad) if bad else "; ".join(s["reason"] for s in steps.values())
+    extra["reason"] = ("; ".join(bad) if bad else steps["identity"]["reason"] +
+                       "; (2) and (3) are identities (recorded, not counted)")
     return Case(graph.name, rho, delta, None, None, verdict, extra=extra)
 
 
@@ -688,8 +712,9 @@ def thm2_V0(ws):
                         "- (||L-bar||^2 ||Pi||^2 I - Pi'L-bar'L-bar Pi) kron I, R1 the identity "
                         "residual: only semidefinite (exact null directions), so it is proved "
                         "by these steps, not by a floating-point eigenvalue"}
-    reason = (f"(1) holds on every case (largest relative residual {worst_id:.1e}), (2) by the "
-              "Gram identity, (3) with margin; strict cross-check ||rho G_o||_Hinf < "
+    reason = (f"(1) holds on every case (largest relative residual {worst_id:.1e}); (2) Young's "
+              "inequality and (3) the norm product are identities (recorded, not counted); "
+              "strict cross-check ||rho G_o||_Hinf < "
               f"{V0_STRICT_GAMMA_FACTOR} by a re-checked LMI "
               + ("on every case" if not strict_bad else
                  f"not confirmed at {len(strict_bad)} (rho, delta)")) if worst_id is not None \
@@ -706,294 +731,23 @@ def thm2_V0(ws):
 
 
 # ---------------------------------------------------------------------------------------------
-# thm2.tweinf
-
-
-def tweinf_case(ws, graph, rho, spec, scale=1.0):
-    """||T_{w e-bar}||_Hinf against ||L-bar|| ||Pi|| / rho (``scale`` multiplies the right
-    side: a negative control)."""
-    try:
-        delta, how, _ = resolve(ws, rho, spec)
-        g = observer_hinf(ws, rho, delta)
-    except VerifyError as exc:
-        return _failure_case(graph.name, rho, spec, exc)
-    Lbar = np.asarray(graph.reduced_laplacian(), float)
-    Pi = np.asarray(graph.pi(), float)
-    s = float(np.linalg.norm(Lbar @ Pi, 2))
-    rhs = scale * float(np.linalg.norm(Lbar, 2) * np.linalg.norm(Pi, 2)) / rho
-    lo, hi = s * g.lower * (1 - NORM_REL_ERROR), s * g.upper * (1 + NORM_REL_ERROR)
-    case = bound_case(graph.name, rho, ((lo + hi) / 2, lo, hi), rhs, NORM_REL_ERROR * rhs,
-                      extra={"delta_spec": spec, "delta_how": how, "norm_LbarPi": s,
-                             "hinf_G_o": g.summary(), "rho_hinf_G_o": rho * g.upper,
-                             "sharper_bound_LbarPi_over_rho": s / rho})
-    case.delta = delta
-    case.extra["reason"] = (f"||T_we||_Hinf in [{lo:.6g}, {hi:.6g}] vs ||L-bar|| ||Pi|| / rho "
-                            f"= {rhs:.6g} (ratio {hi / rhs:.3g}); rho ||G_o||_Hinf = "
-                            f"{rho * g.upper:.4g}")
-    if graph.N - 1 <= NETWORK_SIZE_MAX_N:
-        try:
-            net = ws.memo(("thm2.hinf_Twe", graph.name, rho, delta), lambda: hinf_scaled(
-                np.kron(np.eye(graph.N - 1), agent(ws, rho, delta)["Ao"]),
-                np.kron(Lbar @ Pi, ws.model.E), np.eye((graph.N - 1) * ws.model.n), ws.tol))
-        except VerifyError as exc:
-            case.extra["network_size"] = {"error": str(exc)}
-        else:
-            w = HINF_AGREEMENT
-            agree = net.lower * (1 - w) <= hi and lo <= net.upper * (1 + w)
-            case.extra["network_size"] = {"lower": net.lower, "upper": net.upper,
-                                          "agrees_with_factorization": bool(agree)}
-            if not agree and case.verdict is Verdict.HOLDS:
-                case.verdict = Verdict.INCONCLUSIVE
-                case.extra["reason"] = (f"network-size H-infinity [{net.lower:.6g}, "
-                                        f"{net.upper:.6g}] disagrees with the factorization "
-                                        f"[{lo:.6g}, {hi:.6g}]")
-    return case
-
-
-@claims.claim(
-    "thm2.tweinf",
-    ref="proof of Theorem 2, (tweinf)",
-    statement="||T_{w e-bar}||_Hinf <= ||L-bar|| ||Pi|| / rho for rho >= 1.",
-    uses=("thm2.V0",))
-def thm2_tweinf(ws):
-    cases = per_case(ws, tweinf_case)
-    both = [c for c in cases if "agrees_with_factorization" in c.extra.get("network_size", {})]
-    rho_go = [c.extra["rho_hinf_G_o"] for c in cases if "rho_hinf_G_o" in c.extra]
-    details = {"worst_ratio": _worst_ratio(cases),
-               "network_size_cases": len(both),
-               "network_size_agrees_everywhere": all(
-                   c.extra["network_size"]["agrees_with_factorization"] for c in both),
-               "rho_hinf_G_o_range": [min(rho_go), max(rho_go)] if rho_go else None}
-    w = details["worst_ratio"]
-    return _res(
-        ws, "thm2.tweinf", cases, Rigor.NUMERICAL,
-        method="H-infinity intervals (Hamiltonian iteration after exact power-of-two "
-               "scalings) of G_o = (sI - A_o)^-1 E times ||L-bar Pi|| (the exact Kronecker "
-               "factorization T_we = (L-bar Pi) kron G_o), and directly at network size for "
-               f"N - 1 <= {NETWORK_SIZE_MAX_N}",
-        coverage=f"{len(ws.graphs)} graph(s) x {len(_specs(ws))} (rho, delta) case(s) with rho >= 1",
-        holds_reason=(f"below ||L-bar|| ||Pi|| / rho on every case (largest ratio "
-                      f"{w['ratio']:.3g} at {w['graph']}, rho = {w['rho']:g}); rho ||G_o|| in "
-                      f"[{min(rho_go):.4g}, {max(rho_go):.4g}]; network size and factorization "
-                      f"agree on {len(both)} case(s)") if w else "",
-        details=details)
-
-
-# ---------------------------------------------------------------------------------------------
-# thm2.bound_W
-
-
-def factorization_check(ws, graph, rho, delta, s_values=FACTORIZATION_S):
-    """T_{w x-bar}(s) = T3^-1 (I kron B) T0(s) at a few s, T0 = Pi kron X + rho^2 (I kron B'P)
-    T2^-1 T_we + rho (I kron B'P) T2^-1 (Pi kron BX), T_we = T1^-1 (L-bar Pi kron E): the
-    left side from the sync-error realization, the right from the proof's blocks."""
-    m, a = ws.model, agent(ws, rho, delta)
-    n, k = m.n, graph.N - 1
-    Lbar = np.asarray(graph.reduced_laplacian(), float)
-    Pi = np.asarray(graph.pi(), float)
-    red = ws.loop("partial", graph, rho, delta).sync_error
-    Ik, I = np.eye(k), np.eye(k * n)
-    BtP = m.B.T @ a["P"]
-    A2 = np.kron(Ik, m.A) - rho * np.kron(Lbar, np.eye(n))
-    points, ok = [], True
-    for s in s_values:
-        lhs = red.C @ np.linalg.solve(s * np.eye(red.order) - red.A, red.B)
-        T3 = s * I - np.kron(Ik, a["A3"])
-        T2 = s * I - A2
-        T1 = s * I - np.kron(Ik, a["Ao"])
-        Twe = np.linalg.solve(T1, np.kron(Lbar @ Pi, m.E))
-        T0 = (np.kron(Pi, a["X"]) + rho**2 * np.kron(Ik, BtP) @ np.linalg.solve(T2, Twe)
-              + rho * np.kron(Ik, BtP) @ np.linalg.solve(T2, np.kron(Pi, m.B @ a["X"])))
-        rhs = np.linalg.solve(T3, np.kron(Ik, m.B) @ T0)
-        rel = float(np.linalg.norm(lhs - rhs) / np.linalg.norm(lhs))
-        band = FACTORIZATION_FACTOR * EPS * float(np.linalg.cond(s * np.eye(red.order) - red.A))
-        points.append({"s": str(s), "relative_difference": rel, "band": band,
-                       "holds": rel <= band})
-        ok &= rel <= band
-    return {"graph": graph.name, "rho": rho, "delta": delta, "holds": bool(ok),
-            "points": points,
-            "statement": "T_{w x-bar} = T3^-1 (I kron B) T0 (E = BX with X = B^+ E)"}
-
-
-def bound_W_cases(ws, scale=1.0):
-    """H2 of x-bar and of the largest pairwise difference against W / rho (``scale``
-    multiplies the bound: a negative control), on the selection and the search ladder."""
-    cases = []
-    for graph in ws.graphs:
-        failing = _hypotheses(ws, graph, disturbance=True)
-        if failing:
-            cases.append(_hyp_not_applicable(graph, None, None, failing))
-            continue
-        const = ws.constants(graph)
-        for rho, spec, origin in _specs(ws, search=True):
-            rhs = scale * const["W"] / rho
-            corrected = const["W_corrected"] / np.sqrt(rho)
-            try:
-                delta, how, _ = resolve(ws, rho, spec)
-                h2 = loop_h2(ws, graph, rho, delta)
-            except VerifyError as exc:
-                case = _failure_case(graph.name, rho, spec, exc, rhs=rhs)
-                case.extra.update({"origin": origin, "output": "x-bar", "h2_failed": True})
-                cases.append(case)
-                continue
-            case, pair = final_bound_cases(
-                graph, rho, h2, ws.model.n, rhs, corrected, "W", const["W"],
-                extra={"delta_spec": spec, "delta_how": how, "origin": origin})
-            case.delta = pair.delta = delta
-            if origin != "search":
-                case.extra["original_coordinates"] = original_h2(ws, graph, rho, delta)
-            cases.extend([case, pair])
-    return cases
-
-
-def _trust_ranges(ws, cases):
-    """Per graph: the rho at which the H2 was computed (block-triangular coordinates), where
-    float64 failed, and where the original coordinates (x-bar, x-tilde, chi-bar) were also
-    trustworthy, with the largest relative difference between the two."""
-    out = {}
-    for g in ws.graphs:
-        mine = [c for c in cases if c.graph == g.name and c.rho is not None
-                and c.extra.get("output", "").startswith("x-bar")]
-        ok = sorted({c.rho for c in mine if not c.extra.get("h2_failed")})
-        failed = [{"rho": c.rho, "reason": c.extra.get("reason")} for c in mine
-                  if c.extra.get("h2_failed")]
-        orig = [c for c in mine if c.extra.get("original_coordinates", {}).get("trustworthy")]
-        diffs = [abs(c.extra["original_coordinates"]["value"] - c.lhs) / c.lhs for c in orig]
-        untrusted = sorted({c.rho for c in mine if "original_coordinates" in c.extra and not
-                            c.extra["original_coordinates"]["trustworthy"]})
-        out[g.name] = {
-            "block_triangular_rho": ok, "untrustworthy": failed,
-            "trustworthy_up_to": max(ok) if ok else None,
-            "original_coordinates_trustworthy_rho": sorted({c.rho for c in orig}),
-            "original_coordinates_untrustworthy_rho": untrusted,
-            "original_vs_block_triangular_max_relative_difference": max(diffs, default=None)}
-    return out
-
-
-def _factorization(ws):
-    """The factorization check on the first graph (N <= cap) and case that resolve."""
-    for g in ws.graphs:
-        if g.N > NETWORK_SIZE_MAX_N or _hypotheses(ws, g, disturbance=True):
-            continue
-        for rho, spec, _ in _specs(ws):
-            try:
-                delta, _, _ = resolve(ws, rho, spec)
-            except VerifyError:
-                continue
-            return ws.memo(("thm2.factorization", g.name, rho, delta),
-                            lambda: factorization_check(ws, g, rho, delta))
-    return None
-
-
-@claims.claim(
-    "thm2.bound_W",
-    ref="Theorem 2 (mainthm4), end of the proof: ||T_{w(x_i - x_j)}||_H2 < W / rho",
-    statement="||T_{w x-bar}||_H2 < W / rho (and for the pairwise x_i - x_j) for rho >= 1, "
-              "W = ||P^-1|| ||Pi|| (||Pi|| ||X||^2 + W2 ||B'P|| ||L-bar|| + W2 ||B'P|| ||BX||).",
-    uses=("thm2.tweinf", "thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2", "thm2.sync"))
-def thm2_bound_W(ws):
-    cases = bound_W_cases(ws)
-    ratios = [(c.rho, c.extra["ratio"]) for c in cases if "ratio" in c.extra
-              and c.extra["output"].startswith("x-bar") and c.extra["delta_spec"] == "auto"]
-    growth = _fit_exponent([(r, 1 / q) for r, q in ratios])  # ratio ~ rho^growth
-    corrected_ok = all(c.extra.get("corrected_holds", True) for c in cases)
-    fact = _factorization(ws)
-    if fact is not None and not fact["holds"]:
-        cases.append(Case(fact["graph"], fact["rho"], fact["delta"], None, None,
-                          Verdict.INCONCLUSIVE, extra={
-                              "reason": "the proof's factorization T_{w x-bar} = T3^-1 (I kron"
-                                        " B) T0 is not reproduced beyond its rounding band"}))
-    details = {
-        "constants": {g.name: ws.constants(g) for g in ws.graphs
-                      if not _hypotheses(ws, g, disturbance=True)},
-        "worst_ratio": _worst_ratio(cases), "search_cap": SEARCH_RHO_CAP,
-        "ratio_growth_exponent": growth,
-        "corrected_statement": "||T_{w x-bar}||_H2 < W_c / sqrt(rho), W_c = ||Pi|| "
-                               "sqrt((N-1) tr(P^-1)) (||X|| + W2 ||B'P|| (||L-bar|| + ||BX||))",
-        "corrected_holds_on_every_case": corrected_ok,
-        "factorization": fact, "trustworthy_rho": _trust_ranges(ws, cases)}
-    w = details["worst_ratio"]
-    result = _res(
-        ws, "thm2.bound_W", cases, Rigor.NUMERICAL,
-        method="true H2 norms (Gramian with its rigorous error bound, in the proof's "
-               "block-triangular coordinates) of x-bar and of the largest pairwise difference "
-               "against W / rho, W from W2's upper value; the original coordinates "
-               "(x-bar, x-tilde, chi-bar) as a second computation on the selection's cases "
-               "where float64 decides there",
-        coverage=f"{len(ws.graphs)} graph(s) x the selection's rho >= 1 and the ladder "
-                 f"1..{SEARCH_RHO_CAP:g} at delta = auto, 2 outputs",
-        holds_reason=f"below W / rho on every case; the largest ratio is {w['ratio']:.3g}"
-                     if w else "", details=details)
-    if result.verdict is Verdict.VIOLATED:
-        result.reason = (f"{result.reason}. The ratio H2 / (W/rho) grows like rho^"
-                         f"{growth:.3g} (largest {w['ratio']:.3g} at {w['graph']}, rho = "
-                         f"{w['rho']:g}): the H2 norm decays like rho^-1/2, not rho^-1; "
-                         f"corrected: {details['corrected_statement']} "
-                         f"({'holds' if corrected_ok else 'FAILS'} on every case)")
-    return result
-
-
-# ---------------------------------------------------------------------------------------------
-# thm2.almost
-
-
-@claims.claim(
-    "thm2.almost",
-    ref="Theorem 2 (mainthm4) part 2: 'for any gamma > 0, the H2 norm from w to x_i - x_j is "
-        "less than gamma by choosing rho sufficiently large'",
-    statement="||T_{w(x_i - x_j)}||_H2 of Protocol 2 tends to 0 as rho grows (delta = auto).",
-    uses=("thm2.sync",))
-def thm2_almost(ws):
-    cases, fits = [], {}
-    rhos = _auto_rhos(ws)
-    for graph in ws.graphs:
-        failing = _hypotheses(ws, graph, disturbance=True)
-        if failing:
-            cases.append(_hyp_not_applicable(graph, None, "auto", failing))
-            continue
-        series, skipped = [], []
-        for rho in rhos:
-            try:
-                delta, _, _ = resolve(ws, rho, "auto")
-                series.append((rho, loop_h2(ws, graph, rho, delta).value))
-            except VerifyError as exc:
-                skipped.append({"rho": rho, "reason": str(exc)})
-        k = _fit_exponent(series)
-        fits[graph.name] = {"exponent": k, "h2": series, "skipped": skipped}
-        tail = [v for r, v in series if r >= series[-1][0] / 10] if series else []
-        decreasing = all(a > b for a, b in zip(tail, tail[1:]))
-        verdict = Verdict.HOLDS if k is not None and k > 0 and decreasing else \
-            Verdict.INCONCLUSIVE
-        cases.append(Case(graph.name, series[-1][0] if series else None, None,
-                          series[-1][1] if series else None, None, verdict,
-                          extra={"decay_exponent": k, "points": len(series),
-                                 "reason": f"H2 ~ rho^-{k:.3g} over the last decade (up to rho "
-                                           f"= {series[-1][0]:g})" if k else "too few points"}))
-    return _res(
-        ws, "thm2.almost", cases, Rigor.NUMERICAL,
-        method="H2 norms of x-bar (as in thm2.bound_W) over rho >= 1 at delta = auto; "
-               "least-squares decay exponent over the last decade; the corrected bound "
-               "W_c / sqrt(rho) (thm2.bound_W) tends to 0",
-        coverage=f"{len(ws.graphs)} graph(s) x {len(rhos)} rho values up to {max(rhos):g}",
-        holds_reason="the H2 norm decreases to 0: " + ", ".join(
-            f"{g}: ~rho^-{v['exponent']:.3g}" for g, v in fits.items() if v["exponent"]),
-        details={"fits": fits})
-
-
-# ---------------------------------------------------------------------------------------------
 # the theorem
 
 
+# Part 1's "only if": the necessity of each condition (proofs.necessity).
+NECESSITY = ("nec.stabilizable", "nec.detectable", "nec.closed_lhp",
+             "nec.min_phase_left_invertible", "nec.spanning_tree", "nec.imE_in_imB")
 STEPS = ("thm2.sync", "thm2.V0", "thm2.tweinf", "thm2.bound_W", "thm2.almost")
-STATEMENT = ("thm2.sync", "thm2.almost")
+STATEMENT = ("thm2.sync", "thm2.almost") + NECESSITY
 
 
 @claims.claim(
     "thm2",
     ref="Theorem 2 (mainthm4)",
-    statement="Protocol 2 solves the scale-free H2-ASSWLIE problem by partial-state coupling: "
+    statement="Part 1: the problem is solvable only if (a)-(e) hold (the nec.* claims); part 2: "
+              "Protocol 2 solves the scale-free H2-ASSWLIE problem by partial-state coupling: "
               "synchronization for every rho >= 1 and H2 almost synchronization as rho grows; "
               "proved by the steps listed in uses.",
-    uses=CONDITION_IDS + ("are.P", "are.Q", "lemma1.spectrum") + STEPS)
+    uses=CONDITION_IDS + ("are.P", "are.Q", "lemma1.spectrum") + NECESSITY + STEPS)
 def thm2(ws):
     return claims.statement_result(claims.REGISTRY["thm2"], ws.results, STATEMENT)

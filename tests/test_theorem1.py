@@ -5,7 +5,7 @@ import control
 import numpy as np
 import pytest
 
-from proofs import theorem1
+from proofs import theorem1, theorem1_h2
 from verify import bounds, claims, norms, protocols
 from verify.claims import Verdict
 from verify.graph import builtin_graph
@@ -153,17 +153,26 @@ def test_bound_M_violated_with_witness_and_corrected_holds(ws):
 def test_almost_decays_like_rho_to_minus_half(ws):
     res = result(ws, "thm1.almost")
     assert res.verdict is Verdict.HOLDS
-    assert res.cases[0].extra["decay_exponent"] == pytest.approx(0.5, abs=0.02)
+    case, = res.cases
+    assert case.extra["decay_exponent"] == pytest.approx(0.5, abs=0.02)
+    # the structural coefficient: sqrt(rho) H2 at the top of the ladder tends to it
+    top_rho, top = case.rho, case.lhs
+    assert top * np.sqrt(top_rho) == pytest.approx(case.extra["structural_coefficient"],
+                                                   rel=1e-4)
 
 
-def test_almost_needs_E_in_im_B():
-    # Negative control: E = e1 is not in im B = span e2; the claim does not apply, and the H2
-    # norm indeed stops decreasing (the disturbance enters where the input cannot act).
-    model = make_model([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], None, [[1.0], [0.0]])
+def test_almost_is_violated_outside_its_hypotheses():
+    """Negative control: E = e1 on the paper's model is outside im B = span e3; with the
+    hypothesis gate bypassed, the claim's decision sees the plateau and says violated."""
+    paper = builtin_model("paper")
+    model = make_model(paper.A, paper.B, paper.C, [[1.0], [0.0], [0.0]])
     w = Workspace(Selection(model, [builtin_graph("paper-N3")], default_cases([4.0], 0.0004)))
-    assert claims.REGISTRY["thm1.almost"].check(w).verdict is Verdict.NOT_APPLICABLE
-    series = theorem1.h2_series(w, w.graphs[0])
-    assert theorem1._fit_exponent(series) < 0.1
+    gated = {r.claim.id: r for r in claims.run_claims(claims.select(["thm1.almost"]), w)}
+    assert gated["thm1.almost"].verdict is Verdict.NOT_APPLICABLE
+    series = theorem1_h2.h2_series(w, w.graphs[0])
+    case = theorem1_h2.almost_case(w, w.graphs[0], series)
+    assert case.verdict is Verdict.VIOLATED, case.extra["reason"]
+    assert case.extra["limit"]["limit"] > 0
 
 
 def test_thm1_statement_is_not_proved_as_written(ws):

@@ -5,7 +5,7 @@ import control
 import numpy as np
 import pytest
 
-from proofs import theorem2
+from proofs import theorem2, theorem2_h2
 from verify import claims, lmi, norms
 from verify.claims import Verdict
 from verify.graph import builtin_graph
@@ -179,7 +179,7 @@ def test_tweinf_two_ways_and_negative_control(ws):
     sweep = max(norms.sigma_max(a["Ao"], ws.model.E, np.eye(ws.model.n), x) for x in w)
     assert sweep <= case.extra["hinf_G_o"]["upper"] * (1 + 1e-9)
     # negative control: the bound times 0.01 is violated
-    bad = theorem2.tweinf_case(ws, ws.graphs[0], RHO, DELTA, scale=0.01)
+    bad = theorem2_h2.tweinf_case(ws, ws.graphs[0], RHO, DELTA, scale=0.01)
     assert bad.verdict is Verdict.VIOLATED
 
 
@@ -221,20 +221,105 @@ def test_bound_W_h2_two_ways_and_negative_control(ws):
     # the paper's factorization step T_{w x-bar} = T3^-1 (I kron B) T0
     assert bound.details["factorization"]["holds"]
     # negative control: W / rho times 0.01 is violated on the paper's case
-    scaled = theorem2.bound_W_cases(ws, scale=0.01)
+    scaled, _ = theorem2_h2.bound_W_cases(ws, scale=0.01)
     assert all(c.verdict is Verdict.VIOLATED for c in scaled
                if c.rho == RHO and c.delta == DELTA)
 
 
 def test_bound_W_witness_is_recomputed(ws):
-    """The violation at the worst case, recomputed from scratch on a fresh workspace."""
+    """The violation at the worst case, recomputed by an independent route: Q_rho from mpmath
+    at the witness's own delta, the loop built agent by agent (no Kronecker products, no
+    proof coordinates), reduced exactly to x_i - x_N coordinates, and the Gramian from the
+    Kronecker-form Lyapunov system solved in ball arithmetic (python-flint arb, 300 bits):
+    float64 cannot evaluate this loop at rho = 1e6, delta ~ 1e-19 in these coordinates."""
+    import flint
+
+    from verify import riccati_mp
+
     w = result(ws, "thm2.bound_W").witness
-    fresh = Workspace(ws.selection)
-    delta, _ = fresh.delta_for(w["rho"], "auto")
-    h2 = fresh.h2("partial", fresh.graphs[0], w["rho"], delta)
-    W = fresh.constants(fresh.graphs[0])["W"]
-    assert h2.lower > W / w["rho"]
-    assert h2.upper < fresh.constants(fresh.graphs[0])["W_corrected"] / np.sqrt(w["rho"])
+    rho, delta = w["rho"], w["delta"]
+    m, graph = ws.model, ws.graphs[0]
+    old_prec = flint.ctx.prec
+    flint.ctx.prec = 300
+    try:
+        Q = riccati_mp.solve_Q_mp(m, rho, delta).X
+        N, n, q = graph.N, m.n, m.E.shape[1]
+        Lap = np.asarray(graph.laplacian(), float)
+
+        def arb(M):
+            return [[flint.arb(str(x)) if not isinstance(x, float) else flint.arb(x)
+                     for x in row] for row in M]
+
+        A, B, C, E = (arb(np.asarray(X, float)) for X in (m.A, m.B, m.C, m.E))
+        Qa = [[flint.arb(str(Q[i, j])) for j in range(n)] for i in range(n)]
+        P = arb(ws.P().X)
+        d2, r = flint.arb(delta) ** 2, flint.arb(rho)
+
+        def mul(X, Y):
+            return [[sum((X[i][k] * Y[k][j] for k in range(len(Y))), flint.arb(0))
+                     for j in range(len(Y[0]))] for i in range(len(X))]
+
+        def T(X):
+            return [list(c) for c in zip(*X)]
+
+        K = [[x / d2 for x in row] for row in mul(Qa, T(C))]          # delta^-2 Q C'
+        KC, G = mul(K, C), [[r * x for x in row] for row in mul(mul(B, T(B)), P)]
+        dim = 3 * n * N
+        Anet = [[flint.arb(0)] * dim for _ in range(dim)]
+        Bnet = [[flint.arb(0)] * (N * q) for _ in range(dim)]
+
+        def add(i, pi, j, pj, X, f=1):
+            for a in range(n):
+                for b in range(n):
+                    Anet[(3 * i + pi) * n + a][(3 * j + pj) * n + b] += f * X[a][b]
+
+        I_n = [[flint.arb(1 if a == b else 0) for b in range(n)] for a in range(n)]
+        for i in range(N):             # per agent (x, x-hat, chi), Protocol 2 (pscp3)
+            add(i, 0, i, 0, A)
+            add(i, 0, i, 2, G, -1)
+            add(i, 1, i, 1, A)
+            add(i, 1, i, 1, KC, -1)
+            add(i, 2, i, 2, A)
+            add(i, 2, i, 2, G, -1)
+            add(i, 2, i, 1, [[r * x for x in row] for row in I_n])
+            for a in range(n):
+                for b in range(q):
+                    Bnet[3 * i * n + a][i * q + b] = E[a][b]
+            for j in range(N):
+                lij = flint.arb(float(Lap[i, j]))
+                if Lap[i, j] != 0:
+                    add(i, 1, j, 0, [[lij * x for x in row] for row in KC])
+                    add(i, 1, j, 2, [[lij * x for x in row] for row in G], -1)
+                    add(i, 2, j, 2, [[lij * r * x for x in row] for row in I_n], -1)
+        # exact reduction to z_i = state_i - state_N (i < N): A_red = Pi A_net [I; 0]
+        k = 3 * n
+        red = (N - 1) * k
+        Ar = [[Anet[a][b] - Anet[(N - 1) * k + a % k][b] for b in range(red)] for a in range(red)]
+        Br = [[Bnet[a][b] - Bnet[(N - 1) * k + a % k][b] for b in range(N * q)] for a in range(red)]
+        # Lyapunov Ar W + W Ar' + Br Br' = 0 in Kronecker form, W symmetric
+        BB = mul(Br, T(Br))
+        big = flint.arb_mat(red * red, red * red)
+        for a in range(red):
+            for b in range(red):
+                row = a * red + b
+                for c in range(red):
+                    if Ar[a][c] != 0:
+                        big[row, c * red + b] += Ar[a][c]
+                    if Ar[b][c] != 0:
+                        big[row, a * red + c] += Ar[b][c]
+        rhs = flint.arb_mat(red * red, 1, [-BB[a][b] for a in range(red) for b in range(red)])
+        Wv = big.solve(rhs)
+        # the output x-bar: the x part of each z_i
+        h2sq = sum((Wv[(i * k + a) * red + i * k + a, 0] for i in range(N - 1)
+                    for a in range(n)), flint.arb(0))
+        h2 = h2sq.sqrt()
+    finally:
+        flint.ctx.prec = old_prec
+    W = ws.constants(graph)["W"]
+    lo, hi = float(h2.lower()), float(h2.upper())
+    assert hi - lo < 1e-6 * lo                       # the enclosure is tight
+    assert lo <= w["lhs"] * (1 + 1e-6) and w["lhs"] <= hi * (1 + 1e-6) + 1e-12
+    assert lo > W / rho * (1 + 1e-6)                 # the violation, proved for this loop
 
 
 # ------------------------------------------------------------------------------- thm2.almost
@@ -242,13 +327,14 @@ def test_bound_W_witness_is_recomputed(ws):
 
 def test_almost_decays_like_rho_to_minus_one_half(ws):
     res = result(ws, "thm2.almost")
-    fit = res.details["fits"]["paper-N3"]
-    assert fit["exponent"] == pytest.approx(0.5, abs=0.05)
-    values = [v for _, v in fit["h2"]]
-    assert values == sorted(values, reverse=True)
-    # negative control: a flat series is not "almost"
-    assert theorem2._fit_exponent([(r, 1.0) for r, _ in fit["h2"]]) == pytest.approx(0.0,
-                                                                                     abs=1e-9)
+    assert res.verdict is Verdict.HOLDS
+    case, = res.cases
+    assert case.extra["decay_exponent"] == pytest.approx(0.5, abs=0.02)
+    assert case.extra["limit"]["verdict"] == "holds"
+    # negative control: the same decision on a plateau at the last value must be violated
+    series = theorem2_h2.auto_series(ws, ws.graphs[0])[0]
+    flat = [(r, v + series[-1][1]) for r, v in series]
+    assert theorem2_h2.almost_case(ws, ws.graphs[0], flat).verdict is Verdict.VIOLATED
 
 
 # ---------------------------------------------------------------------- not applicable, models
@@ -259,7 +345,7 @@ def test_no_admissible_Q_at_the_given_delta_is_not_applicable():
                             default_cases([RHO], 1.0)))
     for case in (theorem2.sync_case(w, w.graphs[0], RHO, 1.0),
                  theorem2.v0_case(w, w.graphs[0], RHO, 1.0),
-                 theorem2.tweinf_case(w, w.graphs[0], RHO, 1.0)):
+                 theorem2_h2.tweinf_case(w, w.graphs[0], RHO, 1.0)):
         assert case.verdict is Verdict.NOT_APPLICABLE and "hypothesis fails" in \
             case.extra["reason"]
 

@@ -207,15 +207,86 @@ def case_verdict(lhs, rhs, error, strict=True):
 
 
 def _gate(result, done):
-    """A result that holds by its own cases holds only if everything it uses holds."""
+    """A result that holds by its own cases holds only if everything it uses holds; a use
+    that was not run is missing evidence, which never counts as holding."""
     if result.verdict is not Verdict.HOLDS:
         return result
-    weak = [(d, done[d].verdict) for d in result.claim.uses
-            if d in done and done[d].verdict in (Verdict.VIOLATED, Verdict.INCONCLUSIVE)]
+    weak = [(d, done[d].verdict.value if d in done else "not run") for d in result.claim.uses
+            if d not in done or done[d].verdict in (Verdict.VIOLATED, Verdict.INCONCLUSIVE)]
     if weak:
         result.verdict = Verdict.INCONCLUSIVE
-        names = ", ".join(f"{d} ({v.value})" for d, v in weak)
+        names = ", ".join(f"{d} ({v})" for d, v in weak)
         result.reason = f"its own cases hold, but it uses {names}; " + result.reason
+    return result
+
+
+# Hypotheses decided per graph inside the claims (a selection may mix graphs with and
+# without a spanning tree); every other condition is a property of the model alone.
+PER_GRAPH_HYPOTHESES = ("cond.spanning_tree",)
+
+
+def hypotheses_of(claim_id):
+    """The ``cond.*`` ids a claim rests on, through everything it uses (transitively)."""
+    load_all()
+    seen, stack = set(), [claim_id]
+    while stack:
+        cid = stack.pop()
+        for dep in REGISTRY[cid].uses if cid in REGISTRY else ():
+            if dep not in seen:
+                seen.add(dep)
+                stack.append(dep)
+    return sorted(d for d in seen if d.startswith("cond."))
+
+
+def failing_hypothesis(claim_, done):
+    """The first model-level hypothesis of ``claim_`` whose condition is not_applicable (it
+    fails for this input), as (id, Result), or None."""
+    for cid in hypotheses_of(claim_.id):
+        if cid in PER_GRAPH_HYPOTHESES:
+            continue
+        r = done.get(cid)
+        if r is not None and r.verdict is Verdict.NOT_APPLICABLE:
+            return cid, r
+    return None
+
+
+def _not_applicable_result(claim_, cid, cond_result):
+    return Result(claim_, Verdict.NOT_APPLICABLE, cond_result.rigor,
+                  f"hypothesis fails: {cid}: {cond_result.reason}",
+                  coverage="not evaluated: a hypothesis of the theorem fails for this input",
+                  details={"failing_hypothesis": cid})
+
+
+def internal_error_result(claim_, exc):
+    """The inconclusive Result of a check that raised an unexpected exception: the toolkit
+    failed, which is evidence neither way (exit code 4)."""
+    import traceback
+
+    tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    return Result(claim_, Verdict.INCONCLUSIVE, Rigor.NUMERICAL,
+                  f"internal error: {type(exc).__name__}: {exc}",
+                  details={"internal_error": True, "traceback": tb})
+
+
+def is_internal_error(result):
+    return bool(result.details.get("internal_error"))
+
+
+def _checked(claim_, workspace):
+    """Run one check; no exception escapes. A VerifyError is a limit of the numerics
+    (inconclusive); anything else is a failure of the toolkit (internal error)."""
+    from verify.errors import VerifyError
+
+    try:
+        result = claim_.check(workspace)
+    except VerifyError as exc:
+        return Result(claim_, Verdict.INCONCLUSIVE, Rigor.NUMERICAL,
+                      f"the check could not complete: {exc}")
+    except Exception as exc:  # noqa: BLE001 -- fail-safe by design: reported, never raised
+        return internal_error_result(claim_, exc)
+    if not isinstance(result, Result) or not isinstance(result.verdict, Verdict):
+        return internal_error_result(claim_, TypeError(
+            f"the check returned {type(result).__name__}, not a Result with a Verdict"))
     return result
 
 
@@ -261,20 +332,23 @@ def statement_result(claim_, done, statement_ids):
                   details={"uses": listing})
 
 
-def run_claims(claims, workspace, on_result=None):
-    """Run claims in order (uses first); an exception in a check becomes inconclusive.
-    The results so far are visible to later checks as ``workspace.results``."""
-    from verify.errors import VerifyError
+def run_claims(claims, workspace, on_result=None, gate_hypotheses=True):
+    """Run claims in order (uses first). No exception escapes: a VerifyError becomes
+    inconclusive, any other exception inconclusive with ``internal error: ...`` (exit 4).
+    A claim whose model-level hypothesis (a ``cond.*`` it rests on) is not_applicable is not
+    run: it is not_applicable with that reason. The results so far are visible to later
+    checks as ``workspace.results``.
 
+    ``gate_hypotheses=False`` runs every check regardless (for tests of the decision
+    functions outside the theorem's hypotheses)."""
     done = {}
     workspace.results = done
     for c in claims:
-        try:
-            result = c.check(workspace)
-        except VerifyError as exc:
-            result = Result(c, Verdict.INCONCLUSIVE, Rigor.NUMERICAL,
-                            f"the check could not complete: {exc}")
-        result = _gate(result, done)
+        failing = failing_hypothesis(c, done) if gate_hypotheses else None
+        if failing is not None:
+            result = _not_applicable_result(c, *failing)
+        else:
+            result = _gate(_checked(c, workspace), done)
         done[c.id] = result
         if on_result:
             on_result(result)
@@ -282,7 +356,10 @@ def run_claims(claims, workspace, on_result=None):
 
 
 def exit_code(results):
-    """0 all hold (not_applicable ignored), 1 any violated, 3 otherwise inconclusive."""
+    """0 all hold (not_applicable ignored), 1 any violated, 3 otherwise inconclusive,
+    4 the toolkit failed on at least one claim (it wins: the run is incomplete)."""
+    if any(is_internal_error(r) for r in results):
+        return 4
     verdicts = {r.verdict for r in results}
     if Verdict.VIOLATED in verdicts:
         return 1

@@ -235,7 +235,11 @@ def hinf_norm(A, B, C, tol=DEFAULT, max_iterations=60):
     Ab, Bb, Cb = A / t[:, None] * t[None, :], B / t[:, None], C * t[None, :]
     c = pow2(np.sqrt(np.linalg.norm(Cb, 2) / max(np.linalg.norm(Bb, 2), 1e-300)))
     a = pow2(np.linalg.norm(Ab, 2))
-    h = _bruinsma_steinbuch(Ab / a, Bb * c, Cb / c, tol, max_iterations)
+    try:
+        h = _bruinsma_steinbuch(Ab / a, Bb * c, Cb / c, tol, max_iterations)
+    except UntrustworthyError as exc:
+        raise UntrustworthyError(f"{exc} (on the copy scaled by s = {a:g} sigma: divide its "
+                                 f"levels by {a:g} for the original system)") from None
     return HinfResult(h.lower / a, h.upper / a, h.peak_frequency * a, h.iterations)
 
 

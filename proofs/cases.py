@@ -1,0 +1,210 @@
+"""What the theorem modules share: hypotheses per graph, the rho ladders, case builders for an
+inequality lhs < rhs with enclosures, and the tail decision of a bound claim.
+
+A bound "for every rho >= 1" is checked on the selection's rho >= 1 and the ladder
+``SEARCH_RHO`` (1 to 1e6 in half decades), and decided beyond them by verify.tail: the ladder
+is extended as far as the rate of the true norm needs to settle, and a witness is evaluated
+past a predicted crossing. Where the claims evaluate rho outside the user's selection they
+say so in ``details["searched_beyond"]`` (the table marks the row).
+"""
+
+from verify import claims, conditions, tail
+from verify.claims import Case, Verdict
+
+# The base ladder of the bound claims: where the search starts, not where it stops.
+SEARCH_RHO = tail.ladder(1e6)
+# network-size checks (dense n(N-1) matrices) only up to this N
+NETWORK_SIZE_MAX_N = 30
+# relative error of a bound's constant (sums and products of SVD 2-norms)
+FINAL_BOUND_REL_ERROR = 1e-9
+
+
+def hypotheses(ws, graph, disturbance=False):
+    """The failing hypotheses for this graph (empty when all hold): a spanning tree and eig(A)
+    in the closed LHP for synchronization; with ``disturbance`` also im E in im B (the H2
+    claims use E = B X)."""
+    checks = [conditions.spanning_tree(graph), conditions.closed_lhp(ws.model.A, ws.tol)]
+    if disturbance:
+        checks.append(conditions.im_E_in_im_B(ws.model.B, ws.model.E))
+    return [c for c in checks if c.holds is False]
+
+
+def grid(ws, extra=()):
+    """rho >= 1 of the selection, plus ``extra``, sorted."""
+    return sorted({r for r in ws.selection.rhos if r >= 1} | set(extra))
+
+
+def not_applicable_case(graph, rho, failing):
+    return Case(graph.name, rho, None, None, None, Verdict.NOT_APPLICABLE,
+                extra={"reason": "hypothesis fails: " + failing[0].reason})
+
+
+def result(ws, cid, cases, rigor, method, coverage, holds_reason, margin_kind="relative",
+           details=None):
+    return claims.summarize_cases(claims.REGISTRY[cid], cases, rigor, method=method,
+                                  coverage=coverage, tol=ws.tol, holds_reason=holds_reason,
+                                  margin_kind=margin_kind, details=details)
+
+
+def bound_case(graph, rho, lhs, rhs, rhs_error=0.0, extra=None):
+    """A case lhs < rhs where lhs is an enclosure (value, lower, upper): holds when
+    upper < rhs - rhs_error, violated when lower > rhs + rhs_error."""
+    value, lo, hi = lhs
+    if hi < rhs - rhs_error:
+        verdict = Verdict.HOLDS
+    elif lo > rhs + rhs_error:
+        verdict = Verdict.VIOLATED
+    else:
+        verdict = Verdict.INCONCLUSIVE
+    return Case(graph, rho, None, value, rhs, verdict, lhs_enclosure=[lo, hi],
+                rhs_enclosure=[rhs - rhs_error, rhs + rhs_error], extra=dict(extra or {}))
+
+
+def worst_ratio(cases):
+    ok = [c for c in cases if c.lhs is not None and c.rhs]
+    if not ok:
+        return None
+    w = max(ok, key=lambda c: c.lhs / c.rhs)
+    return {"graph": w.graph, "rho": w.rho, "ratio": w.lhs / w.rhs, "lhs": w.lhs, "rhs": w.rhs}
+
+
+def corrected_verdict(upper, corrected):
+    """Does the corrected bound hold on this case: upper < corrected (both known)."""
+    return bool(upper is not None and corrected is not None and upper < corrected)
+
+
+def all_corrected_hold(cases):
+    """True only when every applicable case recorded ``corrected_holds`` True: a case that
+    did not record it is missing evidence, which never counts as holding."""
+    applicable = [c for c in cases if c.verdict is not Verdict.NOT_APPLICABLE]
+    return bool(applicable) and all(c.extra.get("corrected_holds") is True for c in applicable)
+
+
+def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=None):
+    """The two cases of a final H2 bound (thm1.bound_M, thm2.bound_W): the stacked x-bar and
+    the largest pairwise x_i - x_j (from the same Gramian), each against ``rhs`` and, as
+    ``corrected_holds``, against the corrected bound."""
+    from verify.records import pairwise_h2
+
+    base = dict(extra or {})
+    case = bound_case(graph.name, rho, (h2.value, h2.lower, h2.upper), rhs,
+                      FINAL_BOUND_REL_ERROR * rhs,
+                      extra={**base, "output": "x-bar (stacked, node N as reference)"})
+    scale = h2.residual / (1 - h2.certificate.residual)
+    vals, lo, hi = pairwise_h2(h2.gramian, h2.certificate.Y, scale, graph.N, n)
+    arg = max(vals, key=vals.get)
+    pair = bound_case(graph.name, rho, (vals[arg], lo[arg], hi[arg]), rhs,
+                      FINAL_BOUND_REL_ERROR * rhs,
+                      extra={**base, "output": f"pairwise x_{arg[0]} - x_{arg[1]} (the "
+                                               "largest pair)", "pair": list(arg)})
+    for c, upper in ((case, h2.upper), (pair, hi[arg])):
+        c.extra.update({name: constant, "corrected_bound": corrected,
+                        "corrected_holds": corrected_verdict(upper, corrected),
+                        "ratio": c.lhs / rhs,
+                        "reason": f"{c.extra['output']}: H2 {c.lhs:.4g} vs {name}/rho "
+                                  f"{rhs:.4g} (ratio {c.lhs / rhs:.3g})"})
+    return case, pair
+
+
+# ---------------------------------------------------------------------------------------------
+# the tail
+
+
+def decide_tails(cases, groups, bound_exponent, case_at, structural_of=None):
+    """The tail decision of each group of cases (one graph and output each).
+
+    Parameters
+    ----------
+    cases : list of Case
+        All the claim's cases; extended in place with the rungs the tail search evaluates.
+    groups : dict key -> list of Case
+        The ladder's cases of each (graph, output), computable ones only.
+    bound_exponent : float
+        The bound is C rho^-bound_exponent.
+    case_at : callable (key, rho) -> Case
+    structural_of : callable key -> dict or None
+
+    Returns
+    -------
+    dict key -> TailDecision
+    """
+    out = {}
+    for key, group in groups.items():
+        before = len(group)
+        structural = structural_of(key) if structural_of else None
+        # Once a case of the claim is violated its verdict is settled: a witness on this
+        # group is still sought past its predicted crossing, but at one rho only (cost).
+        settled = any(c.verdict is Verdict.VIOLATED for c in cases)
+        factors = tail.WITNESS_FACTORS[:1] if settled else tail.WITNESS_FACTORS
+        out[key] = tail.search_tail(lambda rho, key=key: case_at(key, rho), group,
+                                    bound_exponent, structural, witness_factors=factors)
+        for c in group[before:]:
+            c.extra["origin"] = "tail"
+            cases.append(c)
+    return out
+
+
+def tail_verdict_cases(decisions):
+    """Cases that carry what the tails decide into the claim's verdict: an unsettled or
+    undecided tail makes the claim inconclusive (never holding); a ratio that grows makes it
+    violated only through the witness case evaluated past the crossing (already a case)."""
+    out = []
+    for key, d in decisions.items():
+        if d.verdict_hint == "inconclusive":
+            out.append(Case(key[0] if isinstance(key, tuple) else key, None, None, None, None,
+                            Verdict.INCONCLUSIVE,
+                            extra={"output": key[1] if isinstance(key, tuple) else None,
+                                   "reason": "tail undecided: " + d.argument}))
+    return out
+
+
+def tail_summary(decisions):
+    """JSON-ready tail decisions, keyed by 'graph' or 'graph / output'."""
+    def name(key):
+        return " / ".join(map(str, key)) if isinstance(key, tuple) else str(key)
+    return {name(k): d.to_dict() for k, d in decisions.items()}
+
+
+def tail_coverage(ws, decisions, base):
+    """'the grid 1..rho_max and the rate argument' (what covers the rest), or what does not."""
+    rho_max = max([max(ws.selection.rhos, default=1.0), SEARCH_RHO[-1]]
+                  + [r for d in decisions.values() for r in d.evaluated_rho])
+    kinds = sorted({d.kind for d in decisions.values()})
+    return (f"{base}; beyond the grid (1..{rho_max:g}): the rate argument ({', '.join(kinds)}; "
+            "see details.tail)")
+
+
+def searched_beyond(ws, decisions=None, extra_rhos=SEARCH_RHO, why="the bound claims search "
+                    "rho beyond the selection to decide 'for every rho >= 1'"):
+    """details["searched_beyond"] when the claim evaluated rho outside the selection."""
+    mine = set(ws.selection.rhos)
+    rhos = set(extra_rhos) | {r for d in (decisions or {}).values() for r in d.evaluated_rho}
+    outside = sorted(r for r in rhos if r not in mine)
+    if not outside:
+        return None
+    return {"rho_max": outside[-1], "count": len(outside), "why": why}
+
+
+def drop_search_failures(cases):
+    """(kept, failures): cases the claim added beyond the selection (origin "search" or
+    "tail") whose numerics failed are not evidence either way; they are recorded (the
+    failures, with why) and the tail decision, fitted on the rungs that evaluated, covers
+    that range. A failure at a rho of the user's selection stays a case (inconclusive)."""
+    kept, failures = [], []
+    for c in cases:
+        if (c.extra.get("origin") in ("search", "tail") and c.lhs is None
+                and c.verdict is Verdict.INCONCLUSIVE):
+            failures.append({"graph": c.graph, "rho": c.rho, "output": c.extra.get("output"),
+                             "reason": c.extra.get("reason")})
+        else:
+            kept.append(c)
+    return kept, failures
+
+
+def largest_growth(decisions):
+    """The largest exponent g of ratio ~ rho^g among the tail decisions (None if none)."""
+    return max((d.growth for d in decisions.values() if d.growth is not None), default=None)
+
+
+def fmt_exponent(g):
+    return "?" if g is None else f"{g:.3g}"

@@ -1,0 +1,399 @@
+"""Theorem 1 (mainthm2): the H2 bounds of the proof and the almost-synchronization claim.
+
+The proof bounds ||T3^-1 (Pi kron BX)||_H2 and ||T3^-1 (I kron B)||_H2 by Lyapunov
+inequalities (proofs.theorem1: theta0, theta), rho ||T2^-1||_Hinf by W2, and concludes
+||T_{w x-bar}||_H2 < M / rho. Each bound is a claim "for every rho >= 1": checked on the
+selection's rho and the ladder 1..1e6, and decided beyond by the structure of the loop
+(verify.asymptotics: every norm here is (c + o(1)) rho^-1/2 with c computed exactly from
+the limit system), so that a bound decaying like rho^-1 must fail; the crossing is
+predicted and a witness evaluated past it (verify.tail).
+"""
+
+import numpy as np
+
+from proofs.cases import (FINAL_BOUND_REL_ERROR, SEARCH_RHO, all_corrected_hold, bound_case,
+                          decide_tails, drop_search_failures, final_bound_cases, fmt_exponent,
+                          grid, hypotheses, largest_growth, not_applicable_case, result,
+                          searched_beyond, tail_coverage, tail_summary, tail_verdict_cases,
+                          worst_ratio)
+from proofs.theorem1 import graph_free_argument
+from verify import asymptotics, claims, norms, tail
+from verify.claims import Case, Rigor, Verdict
+from verify.errors import VerifyError
+
+# The agent-size and loop norms are computed directly up to this rho, and by the exact time
+# scaling (verify.asymptotics) beyond, where the direct realization spans rho against 1.
+DIRECT_RHO_MAX = SEARCH_RHO[-1]
+EPSILON_GRID_LABEL = "25 log-spaced points from 1e-6 to 1 and the limit eps -> 0"
+STRUCTURAL_ARGUMENT = ("exact time scaling s = rho sigma: H2(rho) = H2(G_eps) / sqrt(rho), "
+                       "G_eps -> G_0 Hurwitz on im B (verify.asymptotics)")
+
+
+# ---------------------------------------------------------------------------------------------
+# the two H2 bounds on T3
+
+
+def _agent_data(ws, rho):
+    model = ws.model.with_full_state()
+    P = ws.P().X
+    X = np.linalg.pinv(model.B) @ model.E
+    return model, P, X, model.A - rho * model.B @ model.B.T @ P
+
+
+def _agent_h2(ws, Bin, rho):
+    """||(sI - A + rho BB'P)^-1 Bin||_H2 as an H2Result-like (value, lower, upper): directly,
+    or by the exact time scaling beyond DIRECT_RHO_MAX."""
+    model, P, _, Acl = _agent_data(ws, rho)
+    if rho <= DIRECT_RHO_MAX:
+        return norms.h2_norm(Acl, Bin, np.eye(model.n), ws.tol)
+    A_eps = model.A / rho - model.B @ model.B.T @ P
+    from verify.protocols import Realization
+
+    return asymptotics.scaled_h2(Realization(A_eps, Bin, np.eye(model.n), ("x",)), rho, ws.tol)
+
+
+def _t3_parts(ws, graph, which):
+    """(Bin, Kronecker factor, paper constant C with bound C / rho, corrected constant K
+    with the squared bound K / rho)."""
+    model, P, X, _ = _agent_data(ws, 1.0)
+    Pi = np.asarray(graph.pi(), float)
+    n_pinv = np.linalg.norm(np.linalg.inv(P), 2)
+    tr_pinv = np.trace(np.linalg.inv(P))
+    if which == "PiBX":
+        c = np.linalg.norm(Pi, 2) ** 2 * np.linalg.norm(X, 2) ** 2
+        return model.B @ X, np.sqrt(np.trace(Pi @ Pi.T)), c * n_pinv, (graph.N - 1) * c * tr_pinv
+    return model.B, np.sqrt(graph.N - 1), n_pinv, (graph.N - 1) * tr_pinv
+
+
+def t3_case(ws, graph, which, rho):
+    """True ||T3^-1 (Pi kron BX)||_H2 or ||T3^-1 (I kron B)||_H2 (network size) against the
+    paper's bound at one rho. The Gramian of I kron Acl driven by Pi kron BX is
+    (Pi Pi') kron W1, so the network norm is sqrt(tr(Pi Pi')) times the agent's (sqrt(N - 1)
+    for I kron B): exact."""
+    Bin, factor, C, K = _t3_parts(ws, graph, which)
+    h2 = _agent_h2(ws, Bin, rho)
+    rhs, corrected = C / rho, K / rho
+    case = bound_case(graph.name, rho, (h2.value * factor, h2.lower * factor,
+                                        h2.upper * factor), rhs, 1e-12 * rhs,
+                      extra={"agent_norm": h2.value})
+    case.extra["corrected_bound_squared"] = corrected
+    case.extra["corrected_holds"] = bool((h2.upper * factor) ** 2 < corrected)
+    case.extra["reason"] = (f"true {h2.value * factor:.4g} vs bound {rhs:.4g} (ratio "
+                            f"{h2.value * factor / rhs:.3g}); agent-size norm {h2.value:.4g}")
+    return case
+
+
+def _t3_structural(ws, graph, which):
+    Bin, factor, C, K = _t3_parts(ws, graph, which)
+    c = factor * asymptotics.agent_limit_coefficient(ws.model.B, ws.P().X, Bin)
+    return {"exponent": 0.5, "coefficient": c, "corrected_limit_ratio": c * c / K,
+            "argument": "the fast mode of A - rho BB'P on im B: h^2 = c^2 / rho + o(1/rho), "
+                        "c^2 = tr(Z), K Z + Z K' = U'Bin Bin'U, K = RR'U'PU "
+                        "(verify.asymptotics)"}
+
+
+def _t3_result(ws, cid, which):
+    cases, groups, structural = [], {}, {}
+    for graph in ws.graphs:
+        failing = hypotheses(ws, graph, disturbance=True)
+        if failing:
+            cases.append(not_applicable_case(graph, None, failing))
+            continue
+        structural[graph.name] = _t3_structural(ws, graph, which)
+        mine = [t3_case(ws, graph, which, rho) for rho in grid(ws, SEARCH_RHO)]
+        cases.extend(mine)
+        groups[(graph.name, "network")] = list(mine)
+    by_name = {g.name: g for g in ws.graphs}
+    decisions = decide_tails(cases, groups, 1.0,
+                             lambda key, rho: t3_case(ws, by_name[key[0]], which, rho),
+                             lambda key: structural[key[0]])
+    cases.extend(tail_verdict_cases(decisions))
+    corrected_tail = {g: {"limit_ratio": s["corrected_limit_ratio"],
+                          "holds": s["corrected_limit_ratio"] < 1 - tail.RATIO_MARGIN}
+                      for g, s in structural.items()}
+    corrected_ok = all_corrected_hold(cases) and all(v["holds"] for v in corrected_tail.values())
+    exponents = [c.extra["agent_norm"] for c in cases if "agent_norm" in c.extra]
+    agent_fit = tail.fit_power_law([(c.rho, c.extra["agent_norm"]) for c in cases
+                                    if "agent_norm" in c.extra]) if exponents else None
+    statement = ("||T3^-1 (Pi kron BX)||_H2^2 < (N-1) ||Pi||^2 ||X||^2 tr(P^-1) / rho"
+                 if which == "PiBX" else "||T3^-1 (I kron B)||_H2^2 < (N-1) tr(P^-1) / rho")
+    details = {"worst_ratio": worst_ratio(cases),
+               "decay_exponent": agent_fit.exponent if agent_fit else None,
+               "tail": tail_summary(decisions), "structural": structural,
+               "searched_beyond": searched_beyond(ws, decisions),
+               "corrected_statement": statement, "corrected_tail": corrected_tail,
+               "corrected_holds_on_every_case": corrected_ok}
+    res = result(
+        ws, cid, cases, Rigor.NUMERICAL,
+        method="H2 norm from the Gramian (with its error bound) of the agent system, times "
+               "the exact Kronecker factor sqrt(tr(Pi Pi')) or sqrt(N-1); beyond rho = "
+               f"{DIRECT_RHO_MAX:g} by the exact time scaling",
+        coverage=tail_coverage(ws, decisions, f"{len(groups)} graph(s) x the selection's "
+                               "rho >= 1 and the ladder 1..1e6"),
+        holds_reason="the true norm is below the paper's bound on every case, and the rate "
+                     "argument covers the rest", details=details)
+    if res.verdict is Verdict.VIOLATED:
+        k = details["decay_exponent"]
+        res.reason = (f"{res.reason}. The norm decays like rho^-{k:.3g}, the bound like "
+                      "rho^-1: the proof bounds the squared norm by a trace; corrected: "
+                      f"{statement} ({'holds' if corrected_ok else 'FAILS'} on every case "
+                      "and in the limit)")
+    return res
+
+
+@claims.claim(
+    "thm1.h2_T3_PiBX",
+    ref="proof of Theorem 1, via [stoorvogel-saberi-zhang-liu-ejc, Lemma 3]",
+    statement="||T3^-1 (Pi kron BX)||_H2 < ||Pi||^2 ||X||^2 ||P^-1|| / rho for rho >= 1.",
+    uses=("thm1.theta0",))
+def thm1_h2_T3_PiBX(ws):
+    return _t3_result(ws, "thm1.h2_T3_PiBX", "PiBX")
+
+
+@claims.claim(
+    "thm1.h2_T3_B",
+    ref="proof of Theorem 1 (and of Theorem 2)",
+    statement="||T3^-1 (I kron B)||_H2 < ||P^-1|| / rho for rho >= 1.",
+    uses=("thm1.theta",))
+def thm1_h2_T3_B(ws):
+    return _t3_result(ws, "thm1.h2_T3_B", "B")
+
+
+# ---------------------------------------------------------------------------------------------
+# W2
+
+
+def w2_case(ws, graph):
+    """W2 = sup over rho >= 1 of rho ||T2^-1||_Hinf is finite: A_eps = eps I kron A - L-bar
+    kron I is Hurwitz for every eps in [0, 1] (the graph-free argument: eigenvalues
+    eps mu - lambda, Re mu <= 0 < Re lambda), so eps -> ||(sI - A_eps)^-1||_Hinf is
+    continuous on the compact [0, 1], hence bounded; the value is the largest H-infinity
+    interval found on the eps grid (with eps = 0, the limit rho -> infinity) and a
+    golden-section refinement: where the ladder stops does not matter, eps = 0 is in it."""
+    failing = hypotheses(ws, graph)
+    if failing:
+        return not_applicable_case(graph, None, failing), None
+    w = ws.W2(graph)
+    free = graph_free_argument(ws.model.A)
+    finite = all(np.isfinite(s["upper"]) for s in w.samples) and np.isfinite(w.upper)
+    proved = bool(free["holds"] is True and graph.has_spanning_tree() and finite)
+    verdict = Verdict.HOLDS if proved else Verdict.INCONCLUSIVE
+    why = (f"W2 in [{w.lower:.6g}, {w.upper:.6g}], the sup at epsilon = 1/rho = "
+           f"{w.epsilon:.3g}; finite by continuity on eps in [0, 1] (graph-free Hurwitz "
+           "argument)" if proved else
+           f"finiteness not established: graph-free argument {free['holds']}, every sample "
+           f"finite: {finite}")
+    case = Case(graph.name, w.rho if np.isfinite(w.rho) else None, None, w.upper, np.inf,
+                verdict, lhs_enclosure=[w.lower, w.upper],
+                extra={"epsilon_at_sup": w.epsilon, "reason": why})
+    return case, w
+
+
+@claims.claim(
+    "thm1.W2",
+    ref="proof of Theorem 1: 'since L-bar is invertible, there exists W2 > 0 such that "
+        "||T2^-1||_Hinf <= W2 / rho'",
+    statement="W2 = sup over rho >= 1 of rho ||T2^-1||_Hinf is finite.",
+    uses=("thm1.hurwitz_T2",))
+def thm1_W2(ws):
+    cases, values = [], {}
+    for graph in ws.graphs:
+        case, w = w2_case(ws, graph)
+        cases.append(case)
+        if w is not None:
+            values[graph.name] = w.summary()
+    res = result(
+        ws, "thm1.W2", cases, Rigor.NUMERICAL,
+        method="H-infinity intervals of (sI - eps I kron A + L-bar kron I)^-1 on a grid of "
+               "eps = 1/rho in [0, 1], refined by golden-section search; finiteness by "
+               "continuity on the compact [0, 1]; the value is a sampled sup, not enclosed",
+        coverage=f"{len(values)} graph(s), eps in [0, 1] ({EPSILON_GRID_LABEL}): every "
+                 "rho >= 1, rho -> infinity included as eps = 0",
+        holds_reason="finite on every graph: " + "; ".join(
+            f"{g}: W2 = {v['upper']:.6g} at rho = {v['rho_at_sup']}" for g, v in values.items()),
+        details={"W2": values})
+    res.margin, res.margin_kind = None, "relative"
+    return res
+
+
+# ---------------------------------------------------------------------------------------------
+# the final bound M
+
+
+def loop_h2(ws, graph, rho):
+    """||T_{w x-bar}||_H2 of Protocol 1: ws.h2 (the proof's coordinates) up to
+    DIRECT_RHO_MAX, the exact time scaling beyond."""
+    if rho <= DIRECT_RHO_MAX:
+        return ws.h2("full", graph, rho)
+    return ws.memo(("thm1.h2_scaled", graph.name, rho), lambda: asymptotics.scaled_h2(
+        asymptotics.protocol1_scaled(ws.model.with_full_state(), graph, 1 / rho, ws.P().X),
+        rho, ws.tol))
+
+
+def limit_coefficients(ws, graph):
+    """verify.asymptotics.limit_h2 of the graph (memoized)."""
+    return ws.memo(("thm1.limit", graph.name), lambda: asymptotics.limit_h2(
+        ws.model.with_full_state(), graph, ws.P().X, ws.tol))
+
+
+def bound_M_pair(ws, graph, rho):
+    """The x-bar and the largest-pair cases at one rho."""
+    const = ws.constants(graph)
+    h2 = loop_h2(ws, graph, rho)
+    return final_bound_cases(graph, rho, h2, ws.model.n, const["M"] / rho,
+                             const["M_corrected"] / np.sqrt(rho), "M", const["M"])
+
+
+def _output_key(case):
+    return "x-bar" if case.extra["output"].startswith("x-bar") else "pair"
+
+
+def _bound_M_cases(ws):
+    cases, groups = [], {}
+    for graph in ws.graphs:
+        failing = hypotheses(ws, graph, disturbance=True)
+        if failing:
+            cases.append(not_applicable_case(graph, None, failing))
+            continue
+        const = ws.constants(graph)
+        for rho in grid(ws, SEARCH_RHO):
+            try:
+                pair = bound_M_pair(ws, graph, rho)
+            except VerifyError as exc:
+                origin = "user" if rho in ws.selection.rhos else "search"
+                cases.append(Case(graph.name, rho, None, None, const["M"] / rho,
+                                  Verdict.INCONCLUSIVE, extra={"reason": str(exc),
+                                                               "origin": origin}))
+                continue
+            cases.extend(pair)
+            for c in pair:
+                groups.setdefault((graph.name, _output_key(c)), []).append(c)
+    return cases, groups
+
+
+def _bound_M_structural(ws, key):
+    lim = limit_coefficients(ws, next(g for g in ws.graphs if g.name == key[0]))
+    c = lim["xbar"] if key[1] == "x-bar" else lim["pairwise_max"]
+    return {"exponent": 0.5, "coefficient": c, "argument": STRUCTURAL_ARGUMENT}
+
+
+@claims.claim(
+    "thm1.bound_M",
+    ref="Theorem 1 (mainthm2), end of the proof: ||T_{w(x_i - x_j)}||_H2 < M / rho",
+    statement="||T_{w x-bar}||_H2 < M / rho (and for the pairwise x_i - x_j) for rho >= 1, "
+              "M = ||P^-1|| ||Pi|| (||Pi|| ||X||^2 + W2 ||B'P|| ||BX||).",
+    uses=("thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2", "thm1.hurwitz_A_rhoBBP",
+          "thm1.hurwitz_T2"))
+def thm1_bound_M(ws):
+    cases, groups = _bound_M_cases(ws)
+    by_name = {g.name: g for g in ws.graphs}
+
+    def case_at(key, rho):
+        return next(c for c in bound_M_pair(ws, by_name[key[0]], rho)
+                    if _output_key(c) == key[1])
+
+    decisions = decide_tails(cases, groups, 1.0, case_at,
+                             lambda key: _bound_M_structural(ws, key))
+    cases.extend(tail_verdict_cases(decisions))
+    cases, failures = drop_search_failures(cases)
+    corrected_ok = all_corrected_hold(cases)
+    details = {
+        "constants": {g.name: ws.constants(g) for g in ws.graphs
+                      if not hypotheses(ws, g, disturbance=True)},
+        "worst_ratio": worst_ratio(cases), "ratio_growth_exponent": largest_growth(decisions),
+        "tail": tail_summary(decisions), "searched_beyond": searched_beyond(ws, decisions),
+        "search_failures": failures, "limit": {g.name: limit_coefficients(ws, g) for g in ws.graphs
+                  if not hypotheses(ws, g, disturbance=True)},
+        "corrected_statement": "||T_{w x-bar}||_H2 < M_c / sqrt(rho), M_c = ||Pi|| "
+                               "sqrt((N-1) tr(P^-1)) (||X|| + W2 ||B'P|| ||BX||)",
+        "corrected_holds_on_every_case": corrected_ok}
+    res = result(
+        ws, "thm1.bound_M", cases, Rigor.NUMERICAL,
+        method="true H2 norms (Gramian of the sync-error realization, with error bounds) of "
+               "x-bar and of the largest pairwise difference against M / rho, M from W2's "
+               "upper value; beyond rho = 1e6 by the exact time scaling",
+        coverage=tail_coverage(ws, decisions, f"{len(ws.graphs)} graph(s) x the selection's "
+                               "rho >= 1 and the ladder 1..1e6, 2 outputs"),
+        holds_reason="below M / rho on every case and in the limit; the largest ratio is "
+                     f"{details['worst_ratio']['ratio']:.3g}" if details["worst_ratio"] else "",
+        details=details)
+    if res.verdict is Verdict.VIOLATED:
+        w = details["worst_ratio"]
+        crossings = ", ".join(f"{k}: {d['crossing_rho']:.3g}" for k, d in details["tail"].items()
+                              if d.get("crossing_rho"))
+        growth = fmt_exponent(details["ratio_growth_exponent"])
+        res.reason = (f"{res.reason}. The ratio H2 / (M/rho) grows like rho^{growth} (largest "
+                      f"{w['ratio']:.3g} at {w['graph']}, rho = {w['rho']:g}); predicted "
+                      f"crossings {crossings}; "
+                      f"corrected: {details['corrected_statement']} "
+                      f"({'holds' if corrected_ok else 'FAILS'} on every case)")
+    return res
+
+
+# ---------------------------------------------------------------------------------------------
+# the qualitative claim
+
+
+def h2_series(ws, graph, protocol="full"):
+    """(rho, ||T_{w x-bar}||_H2) over the ladder SEARCH_RHO, where computable (the geometric
+    ladder is what the limit decision extrapolates on)."""
+    series = []
+    for rho in SEARCH_RHO:
+        try:
+            series.append((rho, (loop_h2(ws, graph, rho) if protocol == "full"
+                                 else ws.h2(protocol, graph, rho)).value))
+        except VerifyError:
+            continue
+    return series
+
+
+def almost_case(ws, graph, series, structural=None):
+    """The verdict of 'tends to 0' on one graph: the limit decision on the ladder's series
+    (verify.tail.decide_limit) and, where the structure gives it, the limit system's
+    coefficient c (H2 = (c + o(1)) rho^-1/2, so the norm tends to 0). Violated when the
+    series has a positive limit; holds when both routes say it tends to 0."""
+    decision = tail.decide_limit(series)
+    verdict = {"holds": Verdict.HOLDS, "violated": Verdict.VIOLATED}.get(
+        decision["verdict"], Verdict.INCONCLUSIVE)
+    reason = decision["argument"]
+    if structural is not None and verdict is Verdict.HOLDS:
+        reason += f"; structure: H2 = ({structural:.6g} + o(1)) rho^-1/2 ({STRUCTURAL_ARGUMENT})"
+    fit = decision.get("fit") or {}
+    top = series[-1] if series else (None, None)
+    return Case(graph.name, top[0], None, top[1], None, verdict,
+                extra={"decay_exponent": fit.get("exponent"), "limit": decision,
+                       "structural_coefficient": structural, "reason": reason})
+
+
+@claims.claim(
+    "thm1.almost",
+    ref="Theorem 1 (mainthm2) part 2: 'for any gamma > 0, the H2 norm from w to x_i - x_j is "
+        "less than gamma by choosing rho sufficiently large'",
+    statement="||T_{w(x_i - x_j)}||_H2 tends to 0 as rho grows.",
+    uses=("thm1.sync", "cond.imE_in_imB"))
+def thm1_almost(ws):
+    cases = []
+    for graph in ws.graphs:
+        failing = hypotheses(ws, graph, disturbance=True)
+        if failing:
+            cases.append(not_applicable_case(graph, None, failing))
+            continue
+        c = limit_coefficients(ws, graph)["xbar"]
+        cases.append(almost_case(ws, graph, h2_series(ws, graph), c))
+    res = result(
+        ws, "thm1.almost", cases, Rigor.NUMERICAL,
+        method="the limit of the time-scaled loop (H2 = (c + o(1)) rho^-1/2 with c the H2 "
+               "norm of the limit system) and, independently, Aitken's extrapolation and the "
+               "decay exponent of the H2 norms on the ladder 1..1e6",
+        coverage=f"{len(ws.graphs)} graph(s): rho -> infinity by the limit system; the "
+                 "ladder 1..1e6 as the numerical check",
+        holds_reason="the H2 norm tends to 0: " + ", ".join(
+            f"{c.graph}: ~rho^-{c.extra['decay_exponent']:.3g}" for c in cases
+            if c.extra.get("decay_exponent")),
+        details={"fits": {c.graph: c.extra.get("limit") for c in cases},
+                 "searched_beyond": searched_beyond(ws)})
+    return res
+
+
+__all__ = ["t3_case", "w2_case", "loop_h2", "bound_M_pair", "h2_series", "almost_case",
+           "limit_coefficients", "FINAL_BOUND_REL_ERROR"]
