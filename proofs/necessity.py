@@ -16,12 +16,26 @@ argument says happens:
   literature.
 
 ``details["basis"]`` says which of the two kinds each claim is.
+
+Which input witnesses each claim (``details["witness_source"]``, ``witness_model``,
+``witness_graph``, and the first words of every reason):
+
+* when the selection's own model (or, for the spanning tree, its own graph) FAILS the
+  condition, the witness is built on it: its own uncontrollable / unobservable mode, its own
+  eigenvalue in the open right half plane, its own E outside im B, its own zero; the
+  selection's graphs with a spanning tree are used where a graph is needed (a small built-in
+  one when none qualifies, and the reason says so);
+* when it satisfies the condition (or the condition is undecidable for it), the argument still
+  needs an input that violates it: a built-in counterexample agent (or graph), named.
 """
+
+import functools
+import traceback
 
 import numpy as np
 import scipy.linalg as sla
 
-from verify import claims, conditions, norms, protocols, riccati
+from verify import claims, conditions, norms, protocols, riccati, riccati_mp
 from verify.claims import Case, Result, Rigor, Verdict
 from verify.errors import NotApplicableError, SolverError, VerifyError
 from verify.graph import Graph, builtin_graph
@@ -55,10 +69,21 @@ NOSPAN_GRAPHS = ("nospan:6:1",)
 TWO_COMPONENTS = ("two-components:4", 4, [(2, 1), (4, 3)])
 #: Exact (rational) null vectors of L-bar up to this many nodes.
 EXACT_MAX_NODES = 60
-#: The dense eigenvector identities are checked on the selection's graphs up to this many
-#: nodes (the sync-error matrix has 2 or 3 (N - 1) n rows); larger graphs are skipped and
-#: listed, and paper-N3 is used when none is small enough.
+#: The dense eigenvector identities are checked on the selection's graphs with a spanning tree
+#: up to this many nodes (the sync-error matrix has 2 or 3 (N - 1) n rows); paper-N3 is used
+#: when none qualifies, and the reason says so (see tree_graphs).
 IDENTITY_MAX_NODES = 60
+#: At most this many of the selection's model's own uncontrollable / unobservable modes are
+#: witnessed (the rightmost first).
+OWN_MODE_LIMIT = 2
+#: nec.closed_lhp and nec.imE_in_imB solve a Lyapunov equation per case: the first of the
+#: selection's graphs with a spanning tree and at most this many nodes is used (paper-N3 when
+#: none is).
+LOOP_MAX_NODES = 20
+#: The built-in graph used where the selection has no graph with a spanning tree small enough.
+FALLBACK_GRAPH = "paper-N3"
+#: Where the witness comes from (``details["witness_source"]``).
+OWN, BUILT_IN = "selection", "built-in"
 #: nec.closed_lhp: the shifted A has its rightmost eigenvalue at this real part.
 UNSTABLE_SHIFT = 0.5
 SMALL_EPSILONS = (1e-1, 1e-2, 1e-3, 1e-4)
@@ -84,24 +109,125 @@ def _constants():
             "witness_eigenvalues": list(WITNESS_EIGENVALUES), "gain_seed": GAIN_SEED}
 
 
+def _nec_claim(claim_id):
+    """``guarded`` (numerical exceptions -> inconclusive), and beyond it any other exception
+    as an inconclusive ``internal error`` Result: no exception escapes a nec.* claim."""
+    def wrap(check):
+        inner = guarded(claim_id)(check)
+
+        @functools.wraps(check)
+        def run(ws):
+            try:
+                return inner(ws)
+            except Exception as exc:  # noqa: BLE001 -- reported, never raised
+                return Result(claims.REGISTRY[claim_id], Verdict.INCONCLUSIVE,
+                              Rigor.NUMERICAL, f"internal error: {type(exc).__name__}: {exc}",
+                              details={"internal_error": True,
+                                       "traceback": traceback.format_exc()})
+        return run
+    return wrap
+
+
+def _names(items):
+    return ", ".join(f"'{x.name if hasattr(x, 'name') else x}'" for x in items)
+
+
+def witness_info(source, models, graphs, why, graph_note="", model_kind=None,
+                 graph_kind=None):
+    """What a claim's witness rests on: JSON-ready, with the sentence its reason starts with.
+
+    Parameters
+    ----------
+    source : {OWN, BUILT_IN}
+    models : list of AgentModel or str
+    graphs : list of Graph or str (empty when the witness needs no graph)
+    why : str
+        Why this witness (e.g. "the selection's model fails (a): ...", or "since the
+        selection's model satisfies (a)").
+    graph_note : str
+        Why these graphs (e.g. the selection has none with a spanning tree).
+    model_kind, graph_kind : str, optional
+        How the models and graphs are introduced (default: from ``source``; "graph(s)").
+    """
+    model_names = [m.name if hasattr(m, "name") else str(m) for m in models]
+    graph_names = [g.name if hasattr(g, "name") else str(g) for g in graphs]
+    plural = "s" if len(model_names) > 1 else ""
+    kind = model_kind or ("the selection's model" if source == OWN
+                          else f"the built-in counterexample agent{plural}")
+    text = f"witness: {kind} {_names(model_names)}"
+    gkind = graph_kind or f"graph{'s' if len(graph_names) > 1 else ''}"
+    if graph_names:
+        text += f" on {gkind} {_names(graph_names)}"
+        text += f" ({graph_note})" if graph_note else ""
+    else:
+        text += f" (no graph: {graph_note})" if graph_note else " (no graph needed)"
+    text += f", {why}" if why else ""
+    return {"witness_source": source, "witness_model": model_names[0] if model_names else None,
+            "witness_models": model_names,
+            "witness_graph": graph_names[0] if graph_names else None,
+            "witness_graphs": graph_names, "witness_why": why, "witness_text": text}
+
+
 def _result(claim_id, cases, rigor, reason, basis, ws, method, coverage, details=None,
-            tolerance=None):
+            tolerance=None, witness=None):
     verdict = claims.combine([c.verdict for c in cases]) if cases else Verdict.INCONCLUSIVE
     if verdict is not Verdict.HOLDS:
         bad = [c for c in cases if c.verdict is verdict] or cases
         reason = (f"{len(bad)} case(s) {verdict.value}; first: {bad[0].extra.get('reason', '')}"
                   if bad else "no case could be checked")
-    details = {"basis": basis, **(details or {})}
+    if witness is not None:
+        reason = f"{witness['witness_text']}; {reason}"
+    details = {"basis": basis, **(witness or {}), **(details or {})}
     return Result(claims.REGISTRY[claim_id], verdict, rigor, reason, coverage=coverage,
                   method=method, tolerance={**ws.tol.as_dict(), **(tolerance or {})},
                   cases=cases, details=details)
 
 
-def _identity_graphs(ws):
-    """The selection's graphs small enough for dense identities, and the names skipped."""
-    small = [g for g in ws.graphs if g.N <= IDENTITY_MAX_NODES]
-    skipped = [g.name for g in ws.graphs if g.N > IDENTITY_MAX_NODES]
-    return small or [builtin_graph("paper-N3")], skipped
+def tree_graphs(ws, max_nodes):
+    """The selection's graphs with a directed spanning tree and at most ``max_nodes`` nodes;
+    else the built-in FALLBACK_GRAPH. Returns (graphs, note): the note says why the built-in
+    one is used ("" when the selection's graphs are)."""
+    good = [g for g in ws.graphs if g.has_spanning_tree() and g.N <= max_nodes]
+    if good:
+        return good, ""
+    without = [g.name for g in ws.graphs if not g.has_spanning_tree()]
+    large = [g.name for g in ws.graphs if g.has_spanning_tree() and g.N > max_nodes]
+    parts = []
+    if without:
+        parts.append(f"without a spanning tree: {_names(without)}")
+    if large:
+        parts.append(f"more than {max_nodes} nodes: {_names(large)}")
+    why = "; ".join(parts) or "the selection has no graph"
+    return [builtin_graph(FALLBACK_GRAPH)], (f"the built-in {FALLBACK_GRAPH}, since no graph "
+                                             f"of the selection qualifies ({why})")
+
+
+def _first_tree_graph(ws):
+    """([graph], note): the first of :func:`tree_graphs` (LOOP_MAX_NODES), for the claims
+    that need one graph and solve a Lyapunov equation or a Gramian per case."""
+    graphs, note = tree_graphs(ws, LOOP_MAX_NODES)
+    if len(graphs) > 1 and not note:
+        note = (f"the first of the selection's {len(graphs)} graphs with a spanning tree and "
+                f"at most {LOOP_MAX_NODES} nodes")
+    return graphs[:1], note
+
+
+def _vec_json(v):
+    """A vector as JSON: a list of floats when real, of [re, im] pairs when complex."""
+    v = np.asarray(v)
+    if not np.iscomplexobj(v) or np.all(v.imag == 0):
+        return [float(x) for x in np.real(v)]
+    return [conditions._c(x) for x in v]
+
+
+def _lam_json(lam):
+    lam = complex(lam)
+    return lam.real if lam.imag == 0 else conditions._c(lam)
+
+
+def _lam_text(lam):
+    lam = complex(lam)
+    return f"{lam.real:.6g}" if lam.imag == 0 else f"{lam:.6g}"
 
 
 def _random_spd(n, rng):
@@ -156,6 +282,75 @@ def unobservable_witness(model, lam):
     return AgentModel(f"{model.name}+unobservable({lam:g})", A, B, C, E), v
 
 
+def own_modes(A, G, side, tol, limit=OWN_MODE_LIMIT):
+    """The model's own uncontrollable (side "left", G = B) or unobservable (side "right",
+    G = C) modes with Re(lambda) >= -band, computed here independently of verify.conditions.
+
+    lambda = 0 is looked for exactly first (a rational left null vector of [A, B], or right
+    null vector of [A; C], when the model is small); then every eigenvalue lambda of A with
+    Re >= -band (band: the eigenvalue error band of verify.conditions) whose PBH matrix
+    [A - lambda I, B] (or [A - lambda I; C]) has its n-th singular value within rounding,
+    the vector being the matching singular vector. Conjugate pairs count once.
+
+    Returns
+    -------
+    list of dict
+        ``eigenvalue`` (complex), ``vector`` (the row q' with q'A ~ lambda q', q'B ~ 0, or the
+        column v with A v ~ lambda v, C v ~ 0), ``exact`` (bool), ``sigma_min``, ``band``
+        (0 for an exact mode), ``tolerance`` (what the mode and coupling residuals are
+        judged against; 0 for an exact mode), rightmost first, at most ``limit``.
+    """
+    A, G = np.asarray(A, float), np.asarray(G, float)
+    n = A.shape[0]
+    M = np.hstack([A, G]) if side == "left" else np.vstack([A, G])
+    out = []
+    if max(M.shape) <= conditions.EXACT_MAX_ORDER:
+        exact = conditions._exact_matrix(M)
+        null = exact.T.nullspace() if side == "left" else exact.nullspace()
+        if null:
+            v = null[0] / max(abs(x) for x in null[0])
+            out.append({"eigenvalue": 0j, "vector": np.array([float(x) for x in v]),
+                        "exact": True, "sigma_min": 0.0, "band": 0.0, "tolerance": 0.0})
+    band = conditions._eigen_band(A, tol)
+    scale = max(np.linalg.norm(M, 2), 1.0)
+    rank_tol = conditions.RANK_FACTOR * n * EPS * scale
+    found = []
+    for lam in np.linalg.eigvals(A):
+        if lam.real < -band or lam.imag < 0:
+            continue
+        if out and abs(lam) <= band:
+            continue  # the exact lambda = 0 mode already found
+        shifted = A - lam * np.eye(n)
+        P = np.hstack([shifted, G]) if side == "left" else np.vstack([shifted, G])
+        U, sv, Vh = np.linalg.svd(P)
+        if sv[n - 1] > rank_tol:
+            continue
+        vec = U[:, n - 1].conj() if side == "left" else Vh[n - 1].conj()
+        k = int(np.argmax(np.abs(vec)))
+        vec = vec * (abs(vec[k]) / vec[k])
+        if np.all(np.abs(vec.imag) <= EPS * np.abs(vec).max()) and lam.imag == 0:
+            vec = vec.real
+        found.append({"eigenvalue": complex(lam), "vector": vec, "exact": False,
+                      "sigma_min": float(sv[n - 1]), "band": float(band),
+                      "tolerance": float(IDENTITY_FACTOR * n * EPS * scale)})
+    found.sort(key=lambda m: -m["eigenvalue"].real)
+    return (out + found)[:limit]
+
+
+def _mode_json(mode):
+    return {"eigenvalue": _lam_json(mode["eigenvalue"]), "vector": _vec_json(mode["vector"]),
+            "exact": mode["exact"], "sigma_min": mode["sigma_min"], "band": mode["band"],
+            "tolerance": mode["tolerance"]}
+
+
+def _mode_text(mode, symbol):
+    vec = _vec_json(mode["vector"])
+    shown = ", ".join(f"{x:.4g}" if not isinstance(x, list) else f"{complex(*x):.3g}"
+                      for x in vec)
+    how = "exactly" if mode["exact"] else f"to rounding (sigma_min {mode['sigma_min']:.1e})"
+    return f"lambda = {_lam_text(mode['eigenvalue'])}, {symbol} = [{shown}], {how}"
+
+
 def _residual_tol(A_red, x):
     return IDENTITY_FACTOR * A_red.shape[0] * EPS * max(np.linalg.norm(A_red, 2), 1.0) * \
         np.linalg.norm(x)
@@ -171,13 +366,20 @@ def _classify(residual, tol):
 # --------------------------------------------------------------------------- stabilizable
 
 
-def check_uncontrollable_mode(model, q, lam, graph, rhos=IDENTITY_RHOS, gains=None):
+def check_uncontrollable_mode(model, q, lam, graph, rhos=IDENTITY_RHOS, gains=None,
+                              band=0.0, mode_tol=0.0):
     """Check that q is an uncontrollable mode lam of (A, B), Re lam >= 0, and that every
     row e_k' (x) q' of the x-bar block is a left eigenvector of Protocol 1's and Protocol 2's
     sync-error state matrix with eigenvalue lam, for each rho and gain P (= Q).
 
     q'(x_i - x_N) then evolves as e^{lam t} whatever the protocol does: u enters only
     through B, and q'B = 0. This is the general necessity argument for (a).
+
+    ``q`` is the row q' (complex for a complex mode). By default the mode must be exact
+    (q'A = lam q' and q'B = 0 with zero residual) and Re lam >= 0; a computed mode of a
+    model's own (see :func:`own_modes`) passes ``mode_tol`` (the residuals' tolerance) and
+    ``band`` (Re lam >= -band: on the axis to within the eigenvalue error band, which the
+    condition itself settles).
 
     Returns
     -------
@@ -187,9 +389,9 @@ def check_uncontrollable_mode(model, q, lam, graph, rhos=IDENTITY_RHOS, gains=No
         ``witness`` (bool: every part holds) and ``exact`` (every residual is 0).
     """
     A, B = model.A, model.B
-    q = np.asarray(q, float)
+    q = _as_vector(q)
     out = {"mode_residual": float(np.max(np.abs(q @ A - lam * q))),
-           "coupling": float(np.max(np.abs(q @ B))), "eigenvalue": float(lam), "loops": []}
+           "coupling": float(np.max(np.abs(q @ B))), "eigenvalue": _lam_json(lam), "loops": []}
     gains = gains or _gains(model.n)
     for rho in rhos:
         for label, G in gains:
@@ -198,23 +400,31 @@ def check_uncontrollable_mode(model, q, lam, graph, rhos=IDENTITY_RHOS, gains=No
                         if protocol == "full"
                         else protocols.protocol2(model, graph, rho, WITNESS_DELTAS[0], G, G))
                 out["loops"].append(_left_identity(loop, q, lam, protocol, rho, label))
-    return _conclude_eigenvector_witness(out, lam)
+    return _conclude_eigenvector_witness(out, lam, band, mode_tol)
 
 
-def _conclude_eigenvector_witness(out, lam):
+def _as_vector(v):
+    v = np.asarray(v)
+    return v.astype(complex) if np.iscomplexobj(v) else v.astype(float)
+
+
+def _conclude_eigenvector_witness(out, lam, band=0.0, mode_tol=0.0):
     """'exact' when the mode and its decoupling are exact and every loop identity is exact;
-    'witness' when the mode is not stable and no loop identity fails."""
+    'witness' when the mode is not stable (Re lam >= -band), the mode and decoupling
+    residuals are within ``mode_tol`` (0: exact) and no loop identity fails."""
     exact_mode = out["mode_residual"] == 0 and out["coupling"] == 0
+    mode_ok = out["mode_residual"] <= mode_tol and out["coupling"] <= mode_tol
+    out.update({"mode_tolerance": mode_tol, "eigenvalue_band": band})
     out["exact"] = exact_mode and all(r["class"] == "exact" for r in out["loops"])
-    out["witness"] = (np.real(lam) >= 0 and exact_mode
-                      and all(r["class"] != "fails" for r in out["loops"]))
+    out["witness"] = bool(np.real(lam) >= -band and mode_ok
+                          and all(r["class"] != "fails" for r in out["loops"]))
     return out
 
 
 def _left_identity(loop, q, lam, protocol, rho, label):
     A_red = loop.sync_error.A
     N, n = loop.N, loop.n
-    W = np.zeros((N - 1, A_red.shape[0]))
+    W = np.zeros((N - 1, A_red.shape[0]), dtype=q.dtype)
     for k in range(N - 1):
         W[k, k * n:(k + 1) * n] = q
     residual = float(np.max(np.abs(W @ A_red - lam * W)))
@@ -230,34 +440,87 @@ def _left_identity(loop, q, lam, protocol, rho, label):
               "uncontrollable mode lambda with Re(lambda) >= 0 (q'A = lambda q', q'B = 0) "
               "makes q'(x_i - x_j) evolve as e^{lambda t}."
               f" Basis: {GENERAL}.")
-@guarded("nec.stabilizable")
+@_nec_claim("nec.stabilizable")
 def nec_stabilizable(ws):
+    own_cond = conditions.stabilizable(ws.model.A, ws.model.B, ws.tol)
+    graphs, graph_note = tree_graphs(ws, IDENTITY_MAX_NODES)
+    witnesses, why = _eigenvector_witnesses(
+        ws, own_cond, "(a)", "left", uncontrollable_witness,
+        lambda m: conditions.stabilizable(m.A, m.B, ws.tol), "uncontrollable")
     cases, exact = [], True
-    graphs, skipped = _identity_graphs(ws)
-    for lam in WITNESS_EIGENVALUES:
-        model, q = uncontrollable_witness(ws.model, lam)
-        cond = conditions.stabilizable(model.A, model.B, ws.tol)
+    for model, mode, cond in witnesses:
+        q, lam = mode["vector"], mode["eigenvalue"]
+        lam = lam.real if lam.imag == 0 else lam
         for graph in graphs:
-            check = check_uncontrollable_mode(model, q, lam, graph)
+            check = check_uncontrollable_mode(model, q, lam, graph, band=mode["band"],
+                                              mode_tol=mode["tolerance"])
             exact &= check["exact"]
             ok = check["witness"] and cond.holds is False
             cases.append(Case(graph.name, None, None, None, None,
                               Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
-                                  "witness_model": model.to_dict(), "q": q.tolist(),
-                                  "eigenvalue": lam, "condition": cond.to_dict(),
-                                  "check": check, "reason": _stab_reason(check, cond, lam)}))
+                                  "witness_model": model.to_dict(), "q": _vec_json(q),
+                                  "eigenvalue": _lam_json(lam), "mode": _mode_json(mode),
+                                  "condition": cond.to_dict(), "check": check,
+                                  "reason": _stab_reason(check, cond, lam)}))
+    source = OWN if witnesses and witnesses[0][0] is ws.model else BUILT_IN
+    witness = witness_info(source, _unique_models(witnesses), graphs, why, graph_note)
+    modes = [_lam_text(m["eigenvalue"]) for _, m, _ in witnesses]
     return _result(
         "nec.stabilizable", cases, Rigor.SYMBOLIC if exact else Rigor.NUMERICAL,
         "general argument (any protocol of the form (protoco1)): q'(x_i - x_j) = "
         "e^{lambda t} q'(x_i(0) - x_j(0)) for an uncontrollable mode lambda with Re >= 0; "
-        "witnessed exactly: the rows e_k' (x) q' of the sync-error loops of Protocols 1 and 2 "
-        f"are left eigenvectors with eigenvalue lambda in {list(WITNESS_EIGENVALUES)} for "
-        f"rho in {list(IDENTITY_RHOS)} and every gain tried", GENERAL, ws,
-        "the selection's model with an appended uncontrollable mode; exact left-eigenvector "
-        "identity of the sync-error state matrix",
-        f"{len(WITNESS_EIGENVALUES)} witness modes x {len(graphs)} graph(s) x "
+        f"witnessed {'exactly' if exact else 'to rounding'}: the rows e_k' (x) q' of the "
+        "sync-error loops of Protocols 1 and 2 are left eigenvectors with eigenvalue lambda "
+        f"in [{', '.join(modes)}] for rho in {list(IDENTITY_RHOS)} and every gain tried",
+        GENERAL, ws,
+        ("the selection's model's own uncontrollable mode" if source == OWN else
+         "the selection's model with an appended uncontrollable mode") +
+        "; left-eigenvector identity of the sync-error state matrix",
+        f"{len(witnesses)} witness mode(s) x {len(graphs)} graph(s) x "
         f"{len(IDENTITY_RHOS)} rho x 2 gains x 2 protocols",
-        details={"skipped_graphs": skipped}, tolerance=_constants())
+        details={"own_condition": own_cond.to_dict()}, tolerance=_constants(),
+        witness=witness)
+
+
+def _unique_models(witnesses):
+    out = []
+    for model, _, _ in witnesses:
+        if all(model is not m for m in out):
+            out.append(model)
+    return out
+
+
+def _eigenvector_witnesses(ws, own_cond, letter, side, append, condition_of, word):
+    """The witnesses of nec.stabilizable (side "left") and nec.detectable (side "right"):
+    the selection's model's own modes when it fails the condition, else the model with an
+    appended mode lambda in WITNESS_EIGENVALUES (``append(model, lam)``).
+
+    Returns
+    -------
+    (list of (AgentModel, mode dict, Condition), why)
+    """
+    G = ws.model.B if side == "left" else ws.model.C
+    if own_cond.holds is False:
+        modes = own_modes(ws.model.A, G, side, ws.tol)
+        if modes:
+            listed = "; ".join(_mode_text(m, "q" if side == "left" else "v") for m in modes)
+            return ([(ws.model, m, own_cond) for m in modes],
+                    f"its own {word} mode(s) ({listed}), since it fails {letter}: "
+                    f"{own_cond.reason}")
+        since = (f"since no {word} mode of it could be isolated in floating point although "
+                 f"it fails {letter} ({own_cond.reason})")
+    elif own_cond.holds is None:
+        since = f"since {letter} is undecidable for it ({own_cond.reason})"
+    else:
+        since = f"since the selection's model satisfies {letter}"
+    why = f"the selection's model '{ws.model.name}' with an appended {word} mode, {since}"
+    out = []
+    for lam in WITNESS_EIGENVALUES:
+        model, vec = append(ws.model, lam)
+        out.append((model, {"eigenvalue": complex(lam), "vector": vec, "exact": True,
+                            "sigma_min": 0.0, "band": 0.0, "tolerance": 0.0},
+                    condition_of(model)))
+    return out, why
 
 
 def _stab_reason(check, cond, lam):
@@ -266,21 +529,22 @@ def _stab_reason(check, cond, lam):
     if not check["witness"]:
         bad = [r for r in check["loops"] if r["class"] == "fails"]
         return f"the left-eigenvector identity fails: {bad[:1]}"
-    return f"lambda = {lam:g}: identity {'exact' if check['exact'] else 'to rounding'}"
+    return (f"lambda = {_lam_text(lam)}: identity "
+            f"{'exact' if check['exact'] else 'to rounding'}")
 
 
 # ---------------------------------------------------------------------------- detectable
 
 
 def check_unobservable_mode(model, v, lam, graph, rhos=IDENTITY_RHOS, P_gains=None,
-                            Q_gains=None, deltas=WITNESS_DELTAS):
+                            Q_gains=None, deltas=WITNESS_DELTAS, band=0.0, mode_tol=0.0):
     """Check that v is an unobservable mode lam of (C, A), Re lam >= 0, and that
     (e_k (x) v, 0, 0) is a right eigenvector of Protocol 2's sync-error state matrix with
     eigenvalue lam, for each rho, gain P, gain Q and delta.
 
     With x-bar(0) = e_k (x) v and every protocol state 0, zeta = 0 forever (C v = 0), so the
     protocol never acts and x-bar grows as e^{lam t}: the general necessity argument for
-    detectability.
+    detectability. ``band`` and ``mode_tol`` as in :func:`check_uncontrollable_mode`.
 
     Returns
     -------
@@ -289,9 +553,9 @@ def check_unobservable_mode(model, v, lam, graph, rhos=IDENTITY_RHOS, P_gains=No
         ``exact``.
     """
     A, C = model.A, model.C
-    v = np.asarray(v, float)
+    v = _as_vector(v)
     out = {"mode_residual": float(np.max(np.abs(A @ v - lam * v))),
-           "coupling": float(np.max(np.abs(C @ v))), "eigenvalue": float(lam), "loops": []}
+           "coupling": float(np.max(np.abs(C @ v))), "eigenvalue": _lam_json(lam), "loops": []}
     P_gains = P_gains or _gains(model.n)
     Q_gains = Q_gains or _gains(model.n)
     for rho in rhos:
@@ -300,7 +564,7 @@ def check_unobservable_mode(model, v, lam, graph, rhos=IDENTITY_RHOS, P_gains=No
                 loop = protocols.protocol2(model, graph, rho, delta, P, Q)
                 out["loops"].append(_right_identity(loop, v, lam, rho, f"P={pl}, Q={ql}",
                                                     delta))
-    return _conclude_eigenvector_witness(out, lam)
+    return _conclude_eigenvector_witness(out, lam, band, mode_tol)
 
 
 def _right_identity(loop, v, lam, rho, label, delta):
@@ -308,7 +572,7 @@ def _right_identity(loop, v, lam, rho, label, delta):
     N, n = loop.N, loop.n
     worst = 0.0
     for k in range(N - 1):
-        x = np.zeros(A_red.shape[0])
+        x = np.zeros(A_red.shape[0], dtype=v.dtype)
         x[k * n:(k + 1) * n] = v
         worst = max(worst, float(np.max(np.abs(A_red @ x - lam * x))))
     return {"protocol": "partial", "rho": rho, "gain": label, "delta": delta,
@@ -334,36 +598,53 @@ def _q_admissibility(model, rho, delta, tol):
               "x-bar(0) = e_k (x) v and zero protocol states gives zeta = 0 and x-bar = "
               "e^{lambda t} x-bar(0)."
               f" Basis: {GENERAL}.")
-@guarded("nec.detectable")
+@_nec_claim("nec.detectable")
 def nec_detectable(ws):
+    own_cond = conditions.detectable(ws.model.A, ws.model.C, ws.tol)
+    graphs, graph_note = tree_graphs(ws, IDENTITY_MAX_NODES)
+    witnesses, why = _eigenvector_witnesses(
+        ws, own_cond, "(a) of Theorem 2", "right", unobservable_witness,
+        lambda m: conditions.detectable(m.A, m.C, ws.tol), "unobservable")
     cases, exact = [], True
-    graphs, skipped = _identity_graphs(ws)
-    for lam in WITNESS_EIGENVALUES:
-        model, v = unobservable_witness(ws.model, lam)
-        cond = conditions.detectable(model.A, model.C, ws.tol)
-        P_gains = _gains(model.n, _paper_P(model, ws))
-        q_state = _q_admissibility(model, IDENTITY_RHOS[0], PAPER_DELTA, ws.tol)
+    prepared = {}
+    for model, mode, cond in witnesses:
+        v, lam = mode["vector"], mode["eigenvalue"]
+        lam = lam.real if lam.imag == 0 else lam
+        if id(model) not in prepared:
+            prepared[id(model)] = (_gains(model.n, _paper_P(model, ws))[-2:],
+                                   _q_admissibility(model, IDENTITY_RHOS[0], PAPER_DELTA,
+                                                    ws.tol))
+        P_gains, q_state = prepared[id(model)]
         for graph in graphs:
-            check = check_unobservable_mode(model, v, lam, graph, P_gains=P_gains[-2:])
+            check = check_unobservable_mode(model, v, lam, graph, P_gains=P_gains,
+                                            band=mode["band"], mode_tol=mode["tolerance"])
             exact &= check["exact"]
             ok = check["witness"] and cond.holds is False
             cases.append(Case(graph.name, None, None, None, None,
                               Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
-                                  "witness_model": model.to_dict(), "v": v.tolist(),
-                                  "eigenvalue": lam, "condition": cond.to_dict(),
+                                  "witness_model": model.to_dict(), "v": _vec_json(v),
+                                  "eigenvalue": _lam_json(lam), "mode": _mode_json(mode),
+                                  "condition": cond.to_dict(),
                                   "Q_rho_admissible_at_paper_delta_rho1": q_state,
                                   "check": check, "reason": _det_reason(check, cond, lam)}))
+    source = OWN if witnesses and witnesses[0][0] is ws.model else BUILT_IN
+    witness = witness_info(source, _unique_models(witnesses), graphs, why, graph_note)
+    modes = [_lam_text(m["eigenvalue"]) for _, m, _ in witnesses]
     return _result(
         "nec.detectable", cases, Rigor.SYMBOLIC if exact else Rigor.NUMERICAL,
         "general argument (any protocol of the form (protoco1)): an unobservable mode "
-        "lambda with Re >= 0 is invisible to zeta; witnessed exactly: (e_k (x) v, 0, 0) is a "
-        "right eigenvector of Protocol 2's sync-error loop with eigenvalue lambda in "
-        f"{list(WITNESS_EIGENVALUES)} for rho in {list(IDENTITY_RHOS)}, every P, Q and delta "
-        "tried (Q_rho of (arespecial3) itself does not exist for such a model)", GENERAL, ws,
-        "the selection's model with an appended unobservable, controllable mode; exact "
-        "right-eigenvector identity", f"{len(WITNESS_EIGENVALUES)} witness modes x "
-        f"{len(graphs)} graph(s) x {len(IDENTITY_RHOS)} rho x 2 gains x 2 delta",
-        details={"skipped_graphs": skipped}, tolerance=_constants())
+        f"lambda with Re >= 0 is invisible to zeta; witnessed "
+        f"{'exactly' if exact else 'to rounding'}: (e_k (x) v, 0, 0) is a right eigenvector "
+        f"of Protocol 2's sync-error loop with eigenvalue lambda in [{', '.join(modes)}] for "
+        f"rho in {list(IDENTITY_RHOS)}, every P, Q and delta tried (Q_rho of (arespecial3) "
+        "itself does not exist for such a model)", GENERAL, ws,
+        ("the selection's model's own unobservable mode" if source == OWN else
+         "the selection's model with an appended unobservable, controllable mode") +
+        "; right-eigenvector identity of Protocol 2's sync-error state matrix",
+        f"{len(witnesses)} witness mode(s) x {len(graphs)} graph(s) x "
+        f"{len(IDENTITY_RHOS)} rho x 2 gains x 2 delta",
+        details={"own_condition": own_cond.to_dict()}, tolerance=_constants(),
+        witness=witness)
 
 
 def _paper_P(model, ws):
@@ -380,7 +661,8 @@ def _det_reason(check, cond, lam):
     if not check["witness"]:
         bad = [r for r in check["loops"] if r["class"] == "fails"]
         return f"the right-eigenvector identity fails: {bad[:1]}"
-    return f"lambda = {lam:g}: identity {'exact' if check['exact'] else 'to rounding'}"
+    return (f"lambda = {_lam_text(lam)}: identity "
+            f"{'exact' if check['exact'] else 'to rounding'}")
 
 
 # ------------------------------------------------------------------------- spanning tree
@@ -517,12 +799,27 @@ def _witness_agent(ws):
               "A a = lambda a (Re lambda >= 0), (v (x) a, 0) is an eigenvector of Protocol 1's "
               "sync-error loop with eigenvalue lambda: the components never converge."
               f" Basis: {GENERAL}.")
-@guarded("nec.spanning_tree")
+@_nec_claim("nec.spanning_tree")
 def nec_spanning_tree(ws):
     model, P, mode, notes = _witness_agent(ws)
-    graphs = [builtin_graph(g) for g in NOSPAN_GRAPHS] + [_two_components()]
-    graphs += [g for g in ws.graphs
-               if not g.has_spanning_tree() and g.N <= IDENTITY_MAX_NODES]
+    own_graphs = [g for g in ws.graphs if not g.has_spanning_tree()]
+    usable = [g for g in own_graphs if g.N <= IDENTITY_MAX_NODES]
+    if usable:
+        graphs, graph_source = usable, OWN
+        why = ("the selection's own graph(s) without a directed spanning tree: "
+               + "; ".join(conditions.spanning_tree(g).reason for g in usable))
+        if len(usable) < len(own_graphs):
+            notes.append(f"graphs with more than {IDENTITY_MAX_NODES} nodes skipped: "
+                         f"{_names(g for g in own_graphs if g not in usable)}")
+    else:
+        graphs = [builtin_graph(g) for g in NOSPAN_GRAPHS] + [_two_components()]
+        graph_source = BUILT_IN
+        why = ("built-in graphs without a spanning tree, since every graph of the selection "
+               "has one" if not own_graphs else
+               f"built-in graphs without a spanning tree, since the selection's own "
+               f"({_names(own_graphs)}) have more than {IDENTITY_MAX_NODES} nodes")
+    if model is not ws.model:
+        why += f"; the agent is {model.name}, since {notes[0] if notes else 'see notes'}"
     cases, exact = [], True
     for graph in graphs:
         for rho in IDENTITY_RHOS:
@@ -532,17 +829,24 @@ def nec_spanning_tree(ws):
             cases.append(Case(graph.name, rho, None, None, None,
                               Verdict.HOLDS if ok else Verdict.INCONCLUSIVE,
                               extra={"witness": w, "reason": _tree_reason(w, graph)}))
+    witness = witness_info(
+        graph_source, [model], graphs, why,
+        model_kind="the selection's model" if model is ws.model else "the built-in agent",
+        graph_kind=("the selection's graph" if graph_source == OWN else "the built-in graph")
+        + ("s" if len(graphs) > 1 else ""))
+    witness["witness_model_source"] = OWN if model is ws.model else BUILT_IN
     return _result(
         "nec.spanning_tree", cases, Rigor.SYMBOLIC if exact else Rigor.NUMERICAL,
         "general argument (any protocol of the form (protoco1)): a singular L-bar leaves the "
         "mode lambda of A undamped along v (x) a; witnessed on "
         f"{len(graphs)} graph(s) without a spanning tree with {model.name}'s mode lambda = "
-        f"{mode[0]} (L-bar v = 0 {'exactly in rationals' if exact else 'to rounding'}); "
+        f"{_lam_text(mode[0])} (L-bar v = 0 "
+        f"{'exactly in rationals' if exact else 'to rounding'}); "
         "the Hurwitz certificate does not certify any of these loops", GENERAL, ws,
         "null vector of L-bar (exact rationals), eigenvector of A, eigenvector identity of "
         "Protocol 1's sync-error loop, Lyapunov certificate",
         f"{len(graphs)} graph(s) x {len(IDENTITY_RHOS)} rho",
-        details={"witness_model": model.name, "notes": notes}, tolerance=_constants())
+        details={"notes": notes}, tolerance=_constants(), witness=witness)
 
 
 def _tree_reason(w, graph):
@@ -578,20 +882,72 @@ def shifted_witness(model, tol):
     return shifted, riccati.solve_P_checked(shifted, tol).X
 
 
-def _epsilon_case(model, P, graph, eps, tol, expect_unstable):
+def certificate_shift(model, P):
+    """A shift s > 0 for the small-epsilon certificates: the middle of the widest gap between
+    0 and the rightmost real part of eig(A) among the real parts of eig(A) and eig(A - F)
+    (F = rho B B'P), the eigenvalues of Protocol 1's loop at epsilon = 0.
+
+    The inertia of A_red - s I (an eigenvalue with Re > s certified) proves A_red unstable,
+    and stays decidable when A has other eigenvalues on the imaginary axis (an integrator
+    chain beside the unstable mode), which would leave A_red's own certificate undecided."""
+    F = CLOSED_LHP_RHO * model.B @ model.B.T @ P
+    reals = np.concatenate([np.linalg.eigvals(model.A).real,
+                            np.linalg.eigvals(model.A - F).real])
+    top = float(np.max(np.linalg.eigvals(model.A).real))
+    points = np.unique(np.clip(np.concatenate([[0.0, top], reals]), 0.0, top))
+    gaps = np.diff(points)
+    k = int(np.argmax(gaps))
+    return float((points[k] + points[k + 1]) / 2)
+
+
+def _epsilon_case(model, P, graph, eps, tol, expect_unstable, shift=0.0):
     g = scaled_graph(graph, eps)
     A_red = protocols.protocol1(model.with_full_state(), g, CLOSED_LHP_RHO, P).sync_error.A
-    cert = hurwitz_certificate(A_red, tol)
+    used = shift if expect_unstable else 0.0
+    cert = hurwitz_certificate(A_red - used * np.eye(A_red.shape[0]), tol)
     if expect_unstable:
         verdict = Verdict.HOLDS if cert.status == "unstable" else Verdict.INCONCLUSIVE
     else:
         verdict = Verdict.HOLDS  # informational: large eps may or may not be stable
+    what = (f"A_red - {used:.3g} I (an eigenvalue with Re > {used:.3g} certified makes "
+            "A_red unstable)" if used else "A_red")
     return Case(g.name, CLOSED_LHP_RHO, None, None, None, verdict, extra={
-        "epsilon": eps, "status": cert.status, "unstable_count": cert.unstable_count,
+        "epsilon": eps, "base_graph": graph.name, "status": cert.status,
+        "unstable_count": cert.unstable_count, "certified_matrix": what,
+        "certificate_shift": used,
         "computed_spectral_abscissa": float(np.max(np.linalg.eigvals(A_red).real)),
         "role": "small epsilon (must be unstable)" if expect_unstable
         else "large epsilon (information)",
-        "reason": f"eps = {eps:g}: {cert.reason}"})
+        "reason": f"{graph.name}, eps = {eps:g}, certificate of {what}: {cert.reason}"})
+
+
+def _closed_lhp_agent(ws):
+    """(model, P, gain name, source, why, notes) of nec.closed_lhp: the selection's model
+    itself when it has an eigenvalue in the open right half plane (with its P of (arespecial),
+    or the identity gain when it has none: any gain, the argument is general); else A shifted
+    to Re = UNSTABLE_SHIFT (the selection's model's, or the paper's when that has no P)."""
+    own = conditions.closed_lhp(ws.model.A, ws.tol)
+    notes = []
+    if own.holds is False:
+        try:
+            return (ws.model, ws.P().X, "P of (arespecial)", OWN,
+                    f"since it fails (b): {own.reason}", notes, own)
+        except VerifyError as exc:
+            notes.append(f"{ws.model.name} has no P of (arespecial) ({exc}): the identity "
+                         "gain is used (the continuity argument holds for any gain)")
+            return (ws.model, np.eye(ws.model.n), "identity", OWN,
+                    f"since it fails (b): {own.reason}", notes, own)
+    since = ("since the selection's model satisfies (b)" if own.holds else
+             f"since (b) is undecidable for the selection's model ({own.reason})")
+    try:
+        model, P = shifted_witness(ws.model, ws.tol)
+        why = f"the selection's model '{ws.model.name}' shifted right, {since}"
+    except VerifyError as exc:
+        notes.append(f"{ws.model.name} shifted has no P ({exc}); using the paper's model")
+        model, P = shifted_witness(builtin_model("paper"), ws.tol)
+        why = (f"the paper's model shifted right, {since} (and '{ws.model.name}' shifted has "
+               "no P)")
+    return model, P, "P of (arespecial)", BUILT_IN, why, notes, own
 
 
 @claims.claim(
@@ -602,30 +958,36 @@ def _epsilon_case(model, P, graph, eps, tol, expect_unstable):
               "cannot be stable for every graph: scaling the weights by epsilon -> 0, "
               "Protocol 1's loop at rho = 1 is unstable."
               f" Basis: {GENERAL}.")
-@guarded("nec.closed_lhp")
+@_nec_claim("nec.closed_lhp")
 def nec_closed_lhp(ws):
-    notes = []
-    try:
-        model, P = shifted_witness(ws.model, ws.tol)
-    except VerifyError as exc:
-        notes.append(f"{ws.model.name} shifted has no P ({exc}); using the paper's model")
-        model, P = shifted_witness(builtin_model("paper"), ws.tol)
-    graph = builtin_graph("paper-N3")
-    small = [_epsilon_case(model, P, graph, e, ws.tol, True) for e in SMALL_EPSILONS]
-    large = [_epsilon_case(model, P, graph, e, ws.tol, False) for e in LARGE_EPSILONS]
-    counts = {c.extra["epsilon"]: c.extra["unstable_count"] for c in small}
-    stable_large = [c.extra["epsilon"] for c in large if c.extra["status"] == "hurwitz"]
+    model, P, gain, source, why, notes, own = _closed_lhp_agent(ws)
+    graphs, graph_note = _first_tree_graph(ws)
+    shift = certificate_shift(model, P)
+    small = [_epsilon_case(model, P, g, e, ws.tol, True, shift)
+             for g in graphs for e in SMALL_EPSILONS]
+    large = [_epsilon_case(model, P, g, e, ws.tol, False) for g in graphs for e in LARGE_EPSILONS]
+    counts = {f"{c.extra['base_graph']}*{c.extra['epsilon']:g}": c.extra["unstable_count"]
+              for c in small}
+    stable_large = [c.graph for c in large if c.extra["status"] == "hurwitz"]
+    rightmost = float(np.max(np.linalg.eigvals(model.A).real))
+    tail = (f"for {stable_large} the same loop is certified Hurwitz, so the failure is for "
+            "some graphs, as the necessity needs" if stable_large else
+            f"no large eps tried ({list(LARGE_EPSILONS)}) gives a certified Hurwitz loop "
+            "(information only)")
     reason = (f"general argument by continuity of eigenvalues (any protocol of the form "
-              f"(protoco1)): with {model.name} (rightmost eigenvalue at Re = "
-              f"{UNSTABLE_SHIFT}), Protocol 1's loop on {graph.name} scaled by eps is "
-              f"certified unstable for eps in {list(SMALL_EPSILONS)} (unstable counts "
-              f"{counts}); for eps in {stable_large} the same loop is certified Hurwitz, so "
-              "the failure is for some graphs, as the necessity needs")
+              f"(protoco1)): with {model.name} (rightmost eigenvalue at Re = {rightmost:.6g}) "
+              f"and gain {gain}, Protocol 1's loop on each graph scaled by eps is "
+              f"certified unstable for eps in {list(SMALL_EPSILONS)} (an eigenvalue with "
+              f"Re > {shift:.3g}: inertia of A_red - {shift:.3g} I; counts {counts}); {tail}")
+    witness = witness_info(source, [model], graphs, why, graph_note)
     return _result("nec.closed_lhp", small + large, Rigor.NUMERICAL, reason, GENERAL, ws,
                    "inertia of a checked Lyapunov solution (verify.lyapunov)",
-                   f"{len(SMALL_EPSILONS)} small + {len(LARGE_EPSILONS)} large epsilons",
-                   details={"witness_model": model.to_dict(), "notes": notes},
-                   tolerance={"shift": UNSTABLE_SHIFT, "rho": CLOSED_LHP_RHO})
+                   f"{len(graphs)} graph(s) x ({len(SMALL_EPSILONS)} small + "
+                   f"{len(LARGE_EPSILONS)} large epsilons)",
+                   details={"witness_model_data": model.to_dict(), "gain": gain,
+                            "own_condition": own.to_dict(), "notes": notes},
+                   tolerance={"shift": UNSTABLE_SHIFT, "rho": CLOSED_LHP_RHO,
+                              "certificate_shift": shift}, witness=witness)
 
 
 # ------------------------------------------------------------------------ im E in im B
@@ -657,13 +1019,40 @@ def _ratio(values):
     statement="With im E not in im B, H2 almost synchronization fails: for the paper's "
               "Protocol 1 the H2 norm of T_{w x-bar} does not go to 0 as rho grows."
               f" Basis: {LITERATURE}.")
-@guarded("nec.imE_in_imB")
+@_nec_claim("nec.imE_in_imB")
 def nec_imE_in_imB(ws):
-    witness = AgentModel("double-integrator, E = e1", DI_A, DI_B, None, E_OUTSIDE)
-    control = AgentModel("double-integrator, E = e2", DI_A, DI_B, None, E_INSIDE)
-    graph = builtin_graph("paper-N3")
-    cond = conditions.im_E_in_im_B(witness.B, witness.E, ws.tol)
-    h2w, h2c = (h2_sequence(m, graph, H2_RHOS, ws.tol) for m in (witness, control))
+    graphs, graph_note = _first_tree_graph(ws)
+    graph = graphs[0]
+    own = conditions.im_E_in_im_B(ws.model.B, ws.model.E, ws.tol)
+    notes, pair = [], None
+    if own.holds is False:
+        control = _projected_control(ws.model)
+        try:
+            h2w, h2c = (h2_sequence(m, graph, H2_RHOS, ws.tol) for m in (ws.model, control))
+            if None in h2w or None in h2c:
+                notes.append(f"{ws.model.name}: Protocol 1's loop on {graph.name} has no "
+                             f"trusted H2 norm at every rho ({_fmt_list(h2w)}): the built-in "
+                             "counterexample is used")
+            else:
+                pair = (ws.model, control, h2w, h2c, OWN,
+                        f"since it fails (d) of Theorem 1 / (e) of Theorem 2: {own.reason}; "
+                        f"control: the same agent with E replaced by {control.name}")
+        except VerifyError as exc:
+            notes.append(f"{ws.model.name}: no Protocol 1 witness ({exc}): the built-in "
+                         "counterexample is used")
+    if pair is None:
+        witness = AgentModel("double-integrator, E = e1", DI_A, DI_B, None, E_OUTSIDE)
+        control = AgentModel("double-integrator, E = e2", DI_A, DI_B, None, E_INSIDE)
+        h2w, h2c = (h2_sequence(m, graph, H2_RHOS, ws.tol) for m in (witness, control))
+        since = ("since the selection's model satisfies (d)/(e)" if own.holds else
+                 f"since (d)/(e) is undecidable for the selection's model ({own.reason})"
+                 if own.holds is None else
+                 f"since the selection's model '{ws.model.name}', which fails (d)/(e), gives "
+                 "no Protocol 1 witness (see notes)")
+        pair = (witness, control, h2w, h2c, BUILT_IN,
+                f"{since}; control: the same agent with E = e2 inside im B")
+    model, control, h2w, h2c, source, why = pair
+    cond = own if source == OWN else conditions.im_E_in_im_B(model.B, model.E, ws.tol)
     rw, rc = _ratio(h2w), _ratio(h2c)
     ok = (cond.holds is False and rw is not None and rw > PLATEAU_RATIO
           and rc is not None and rc < PLATEAU_RATIO)
@@ -671,18 +1060,34 @@ def nec_imE_in_imB(ws):
                 Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
                     "rhos": list(H2_RHOS), "h2_witness": h2w, "h2_control": h2c,
                     "ratio_witness": rw, "ratio_control": rc, "condition": cond.to_dict(),
-                    "reason": f"h2 with E = e1: {h2w}; with E = e2 (control): {h2c}"})
+                    "reason": f"h2 of {model.name}: {_fmt_list(h2w)}; of the control "
+                              f"{control.name}: {_fmt_list(h2c)}"})
     reason = (f"witnessed for the paper's Protocol 1 only; the general claim rests on "
-              f"[saberi-lin-stoorvogel]: with E = e1 outside im B = span(e2), ||T_w x-bar||_H2 "
-              f"= {_fmt_list(h2w)} at rho = {list(H2_RHOS)} (last ratio {rw:.3g} > "
-              f"{PLATEAU_RATIO}: it plateaus), while the control E = e2 decays "
+              f"[saberi-lin-stoorvogel]: with E outside im B, ||T_w x-bar||_H2 = "
+              f"{_fmt_list(h2w)} at rho = {list(H2_RHOS)} (last ratio {rw:.3g} > "
+              f"{PLATEAU_RATIO}: it plateaus), while the control with E inside im B decays "
               f"({_fmt_list(h2c)}, last ratio {rc:.3g})") if ok else ""
+    witness = witness_info(source, [model], [graph], why, graph_note)
     return _result("nec.imE_in_imB", [case], Rigor.NUMERICAL, reason, LITERATURE, ws,
                    "H2 norm from the Gramian of Protocol 1's sync-error realization "
                    "(verify.norms.h2_norm)", f"{len(H2_RHOS)} rho values, 2 models",
-                   details={"witness_model": witness.to_dict(), "control_model":
-                            control.to_dict()},
-                   tolerance={"plateau_ratio": PLATEAU_RATIO})
+                   details={"witness_model_data": model.to_dict(),
+                            "control_model": control.to_dict(),
+                            "own_condition": own.to_dict(), "notes": notes},
+                   tolerance={"plateau_ratio": PLATEAU_RATIO}, witness=witness)
+
+
+def _projected_control(model):
+    """The control of a model with E outside im B: E replaced by its projection B B^+ E onto
+    im B (by B itself when that projection is zero)."""
+    E = model.B @ np.linalg.pinv(model.B) @ model.E
+    if not np.any(np.abs(E) > EPS * max(np.abs(model.E).max(), 1.0)):
+        return AgentModel(f"{model.name}, E = B", model.A, model.B, model.C, model.B)
+    return AgentModel(f"{model.name}, E = B B^+ E", model.A, model.B, model.C, E)
+
+
+def _high(precisions):
+    return sum(p != "float64" for p in precisions)
 
 
 def _fmt_list(values):
@@ -697,19 +1102,55 @@ def admissibility_table(model, rhos, deltas, tol):
     return {rho: [_q_admissibility(model, rho, d, tol) for d in deltas] for rho in rhos}
 
 
+def decided_admissibility_table(model, rhos, deltas, tol):
+    """:func:`admissibility_table`, with each float64 "unknown" decided again by mpmath at
+    ``riccati_mp.DEFAULT_DPS`` digits when the model is small enough (riccati_mp.MAX_ORDER).
+
+    Returns
+    -------
+    (answers, precisions)
+        Both dicts rho -> list over deltas; a precision is "float64" or "mpmath-<dps>".
+    """
+    answers = admissibility_table(model, rhos, deltas, tol)
+    precisions = {rho: ["float64"] * len(deltas) for rho in rhos}
+    if model.n > riccati_mp.MAX_ORDER:
+        return answers, precisions
+    for rho in rhos:
+        for k, d in enumerate(deltas):
+            if answers[rho][k] == "unknown":
+                answers[rho][k] = riccati_mp.admissibility_mp(model, rho, d)
+                precisions[rho][k] = f"mpmath-{riccati_mp.DEFAULT_DPS}"
+    return answers, precisions
+
+
 @claims.claim(
     "nec.min_phase_left_invertible",
     ref="Theorem 2 (mainthm4) 1 'only if' (c) ([saberi-lin-stoorvogel, Theorem 2.3])",
     statement="With (A, E, C, 0) not minimum phase, the paper's Protocol 2 cannot be built: "
               "(arespecial3) has no Q_rho > 0 for any delta at rho >= 1 (a zero at s = 1)."
               f" Basis: {LITERATURE}.")
-@guarded("nec.min_phase_left_invertible")
+@_nec_claim("nec.min_phase_left_invertible")
 def nec_min_phase(ws):
-    witness = AgentModel("double-integrator, C = [-1, 1]", DI_A, DI_B, C_NONMINPHASE, DI_B)
+    m = ws.model
+    own = conditions.min_phase_left_invertible(m.A, m.E, m.C, ws.tol)
     control = AgentModel("double-integrator, C = [1, 1]", DI_A, DI_B, C_MINPHASE, DI_B)
-    cond = conditions.min_phase_left_invertible(witness.A, witness.E, witness.C, ws.tol)
-    table = admissibility_table(witness, MINPHASE_RHOS, DELTA_GRID, ws.tol)
+    if own.holds is False:
+        witness, source, cond = m, OWN, own
+        why = (f"since it fails (c) of Theorem 2: {own.reason}; control: the built-in "
+               f"'{control.name}' (zero at -1)")
+    else:
+        witness = AgentModel("double-integrator, C = [-1, 1]", DI_A, DI_B, C_NONMINPHASE,
+                             DI_B)
+        source = BUILT_IN
+        cond = conditions.min_phase_left_invertible(witness.A, witness.E, witness.C, ws.tol)
+        since = ("since the selection's model satisfies (c)" if own.holds else
+                 f"since (c) is undecidable for the selection's model ({own.reason})")
+        why = f"{since}; control: the built-in '{control.name}' (zero at -1)"
+    table, precisions = decided_admissibility_table(witness, MINPHASE_RHOS, DELTA_GRID,
+                                                    ws.tol)
     control_table = admissibility_table(control, MINPHASE_RHOS, DELTA_GRID, ws.tol)
+    mp_count = sum(_high(p) for p in precisions.values())
+    total = len(MINPHASE_RHOS) * len(DELTA_GRID)
     cases = []
     for rho in MINPHASE_RHOS:
         answers, ctrl = table[rho], control_table[rho]
@@ -718,24 +1159,34 @@ def nec_min_phase(ws):
         cases.append(Case(None, rho, None, None, None,
                           Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
                               "deltas": list(DELTA_GRID), "answers": answers,
-                              "control_answers": ctrl,
-                              "reason": f"rho = {rho:g}: witness {answers.count('no')} no, "
+                              "answer_precision": precisions[rho], "control_answers": ctrl,
+                              "reason": f"rho = {rho:g}: {witness.name} "
+                                        f"{answers.count('no')} no "
+                                        f"({_high(precisions[rho])} by mpmath), "
                                         f"{answers.count('unknown')} unknown, "
                                         f"{answers.count('yes')} yes; control (zero at -1) "
                                         f"{ctrl.count('yes')} yes"}))
     reason = (f"witnessed for the paper's Protocol 2 only; the general claim rests on "
-              f"[saberi-lin-stoorvogel]: {witness.name}: {cond.reason}; on "
+              f"[saberi-lin-stoorvogel]: {witness.name}"
+              f"{' fails (c) (above)' if source == OWN else ': ' + cond.reason}; on "
               f"{len(DELTA_GRID)} deltas from {DELTA_GRID[0]:g} to {DELTA_GRID[-1]:g} and rho "
               f"in {list(MINPHASE_RHOS)} no delta admits Q_rho > 0 (each delta decided 'no' "
-              "or undecidable in float64), while the minimum-phase control (zero at -1) has "
-              "admissible deltas at every rho")
+              f"in float64 or, where float64 cannot decide, by mpmath at "
+              f"{riccati_mp.DEFAULT_DPS} digits ({mp_count} of {total}); any still "
+              "undecidable is counted neither way), while the minimum-phase control (zero at "
+              "-1) has admissible deltas at every rho")
+    witness_d = witness_info(source, [witness], [], why,
+                             "(arespecial3) does not involve the graph")
     return _result("nec.min_phase_left_invertible", cases, Rigor.NUMERICAL, reason,
                    LITERATURE, ws, "post-checked Schur solution of (arespecial3) on a delta "
                    "grid (verify.riccati.solve_Q)", f"{len(MINPHASE_RHOS)} rho x "
                    f"{len(DELTA_GRID)} delta", details={
-                       "witness_model": witness.to_dict(), "control_model": control.to_dict(),
-                       "condition": cond.to_dict(),
-                       "note": "left invertibility is not witnessed separately: a "
-                               "non-left-invertible witness (w > p) leaves (arespecial3) "
-                               "undecidable in float64 on most of the grid"},
-                   tolerance={"delta_grid": list(DELTA_GRID)})
+                       "witness_model_data": witness.to_dict(),
+                       "control_model": control.to_dict(),
+                       "condition": cond.to_dict(), "own_condition": own.to_dict(),
+                       "note": "left invertibility is not witnessed separately by the "
+                               "built-in agent: a non-left-invertible witness (w > p) leaves "
+                               "(arespecial3) undecidable in float64 on most of the grid "
+                               "(mpmath decides those deltas for a selection's own model "
+                               "that is not left invertible)"},
+                   tolerance={"delta_grid": list(DELTA_GRID)}, witness=witness_d)

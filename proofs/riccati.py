@@ -46,8 +46,10 @@ def _definiteness_case(sol, label, graph=None, rho=None, delta=None):
     so the margin 1 - e / lambda_min says how far outside its error band it is."""
     error = _eigenvalue_error(sol)
     verdict = claims.case_verdict(0.0, sol.min_eigenvalue, error)
+    enclosure = ([sol.min_eigenvalue - error, sol.min_eigenvalue + error]
+                 if np.isfinite(error) else None)
     return Case(graph, rho, delta, error, sol.min_eigenvalue, verdict,
-                rhs_enclosure=[sol.min_eigenvalue - error, sol.min_eigenvalue + error], extra={
+                rhs_enclosure=enclosure, extra={
         "quantity": f"lambda_min({label}) against its error bound",
         "method": sol.method, "relative_residual": sol.relative_residual,
         "condition": sol.condition, "agreement": sol.agreement,
@@ -69,29 +71,161 @@ CONTINUATION_STEPS = 20
 CONTINUATION_START = 0.25   # start where delta is this fraction of delta_max (well posed)
 
 
+#: The routes of the casadi cross-check, in the order they are tried: the independent ones
+#: first (IPOPT from casadi's own starts; Newton continuation along the delta path from such a
+#: root; the positive definite root among the multistart Newton roots), and last Newton from
+#: the float64 reference itself, a refinement rather than an independent solve.
+CASADI_ROUTES = ("ipopt", "continuation", "multistart", "newton_from_reference")
+#: A casadi root is accepted only with an unscaled relative residual below this (recomputed
+#: here, not taken from the solver's report).
+CASADI_RESIDUAL = riccati_casadi.ATTAINABLE_REL_RESIDUAL
+#: Exceptions a casadi route may raise; a route that raises is a failed route, not evidence.
+_ROUTE_ERRORS = (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError)
+
+
+def _min_eig(X):
+    return float(np.linalg.eigvalsh((X + X.T) / 2)[0])
+
+
+def _route_attempt(route, a, G, q, solve):
+    """Run one route: (accepted root or None, a JSON-ready record of the attempt).
+
+    A route's answer is accepted when it converged, is finite and positive definite, and its
+    relative residual, recomputed on the unscaled equation, is at most CASADI_RESIDUAL."""
+    record = {"route": route, "accepted": False}
+    try:
+        sol, note = solve()
+    except _ROUTE_ERRORS as exc:
+        record["status"] = f"error: {type(exc).__name__}: {exc}"
+        return None, record
+    if sol is None:
+        record["status"] = note or "no root"
+        return None, record
+    if note and route == "multistart":
+        record["note"] = note
+    record.update({"status": sol.status, "method": sol.method,
+                   "solver_converged": bool(sol.converged)})
+    if not np.isfinite(sol.X).all():
+        record["status"] += "; non-finite answer"
+        return None, record
+    residual = riccati_casadi.relative_residual(a, G, q, sol.X)
+    min_eig = _min_eig(sol.X)
+    record.update({"relative_residual": residual, "min_eigenvalue": min_eig,
+                   "care_closed_loop_abscissa":
+                       riccati_casadi.care_closed_loop_abscissa(a, G, sol.X)})
+    why = [w for w, bad in (("did not converge", not sol.converged),
+                            ("not positive definite", not min_eig > 0),
+                            (f"residual {residual:.1e} > {CASADI_RESIDUAL:.0e}",
+                             not residual <= CASADI_RESIDUAL)) if bad]
+    if why:
+        record["status"] += "; refused: " + ", ".join(why)
+        return None, record
+    record["accepted"] = True
+    return sol, record
+
+
+def _multistart_pick(roots, a, G, ref):
+    """The positive definite root among the multistart roots: the only one, else the only
+    CARE-stabilizing one (a - G X Hurwitz, the property that defines the Schur solution), else
+    the one nearest the reference (said so in the note)."""
+    pd = [r for r in roots if _min_eig(r) > 0]
+    if not pd:
+        return None, f"none of the {len(roots)} multistart roots is positive definite"
+    if len(pd) == 1:
+        return pd[0], "the only positive definite multistart root"
+    stab = [r for r in pd if riccati_casadi.care_closed_loop_abscissa(a, G, r) < 0]
+    if len(stab) == 1:
+        return stab[0], f"the stabilizing one of {len(pd)} positive definite multistart roots"
+    best = min(pd, key=lambda r: np.linalg.norm(r - ref, 2))
+    return best, (f"nearest the reference among {len(pd)} positive definite multistart roots "
+                  f"({len(stab)} stabilizing)")
+
+
+def _as_solution(X, a, G, q, method, status):
+    return riccati_casadi.CasadiSolution(X, method, True,
+                                         riccati_casadi.relative_residual(a, G, q, X), status)
+
+
 def _casadi_check(a, G, q, ref, path=None):
-    """casadi's positive definite root, scaled by the reference's diagonal only: IPOPT with a
-    Cholesky parametrization + Newton, directly or, given ``path = (data, params)``, at the
-    well-posed start of a parameter path and then by Newton continuation along it (near
-    delta_max the root's basin is too small for a cold start). Plus a multistart count."""
+    """casadi's positive definite root, scaled by the reference's diagonal only, compared with
+    the reference ``ref``; the routes of CASADI_ROUTES are tried in order until one gives an
+    accepted root (converged, positive definite, residual checked):
+
+    * "ipopt": IPOPT with a Cholesky parametrization + Newton, at the case's data;
+    * "continuation": given ``path = (data, params)``, IPOPT at the well-posed start of the
+      parameter path and Newton continuation along it (near delta_max the root's basin is too
+      small for a cold start); tried before "ipopt" when there is a path;
+    * "multistart": the positive definite root among the Newton roots from random starts
+      (also counted, an independent count for the uniqueness claim);
+    * "newton_from_reference": Newton (casadi's exact AD Jacobian) from ``ref`` itself: it
+      still has to converge to a root whose residual is checked, but it is a refinement of the
+      reference, not an independent solve; the record says so.
+
+    Returns
+    -------
+    dict
+        ``converged``, ``route`` (which route produced the root, or None), ``independent``
+        (bool), ``agreement`` (relative 2-norm distance to ``ref``; None when no route gave a
+        root), ``relative_residual``, ``attempts`` (one record per route tried), the
+        multistart counts, and ``reason`` when no route succeeded. Always JSON-ready with
+        finite numbers or None.
+    """
     D = np.sqrt(np.abs(np.diag(ref)))
-    if path is None:
-        sol = riccati_casadi.positive_definite_root(a, G, q, D)
-    else:
+    try:
+        roots = riccati_casadi.multistart_roots(a, G, q, D, starts=MULTISTART_COUNT)
+        multistart_error = None
+    except _ROUTE_ERRORS as exc:
+        roots, multistart_error = [], f"{type(exc).__name__}: {exc}"
+    out = {"multistart_roots": len(roots),
+           "multistart_positive_definite": int(sum(_min_eig(r) > 0 for r in roots)),
+           "residual_limit": CASADI_RESIDUAL}
+
+    def direct():
+        return (riccati_casadi.positive_definite_root(a, G, q, D),
+                "IPOPT + Newton found no positive definite root from its "
+                f"{riccati_casadi.IPOPT_STARTS} starts")
+
+    def along_path():
         data, params = path
         start = riccati_casadi.positive_definite_root(*data(params[0]), D)
-        sol = start if start is None or len(params) == 1 else \
-            riccati_casadi.continuation(data, params[1:], start.X, D)
-    roots = riccati_casadi.multistart_roots(a, G, q, D, starts=MULTISTART_COUNT)
-    out = {"multistart_roots": len(roots),
-           "multistart_positive_definite": int(sum(np.linalg.eigvalsh(r)[0] > 0
-                                                   for r in roots))}
-    if sol is None:
-        return {**out, "converged": False, "status": "no positive definite root found",
-                "agreement": float("inf"), "relative_residual": None}
-    return {**out, "converged": sol.converged, "status": sol.status, "method": sol.method,
-            "agreement": float(np.linalg.norm(sol.X - ref, 2) / np.linalg.norm(ref, 2)),
-            "relative_residual": sol.relative_residual}
+        if start is None:
+            return None, f"no positive definite root at the path's start {params[0]:.6g}"
+        return riccati_casadi.continuation(data, params[1:], start.X, D), None
+
+    def multistart():
+        if multistart_error:
+            raise RuntimeError(multistart_error)
+        X, note = _multistart_pick(roots, a, G, ref)
+        if X is None:
+            return None, note
+        return _as_solution(X, a, G, q, "casadi-newton-multistart", "converged"), note
+
+    def from_reference():
+        return riccati_casadi.newton(a, G, q, ref, D), None
+
+    routes = {"ipopt": direct, "continuation": along_path, "multistart": multistart,
+              "newton_from_reference": from_reference}
+    order = list(CASADI_ROUTES)
+    if path is None or len(path[1]) == 1:
+        order.remove("continuation")   # no path: the direct solve is the whole of it
+    else:
+        order[:2] = ["continuation", "ipopt"]
+    attempts = []
+    for route in order:
+        sol, record = _route_attempt(route, a, G, q, routes[route])
+        attempts.append(record)
+        if sol is not None:
+            return {**out, "converged": True, "route": route,
+                    "independent": route != "newton_from_reference",
+                    "status": sol.status, "method": sol.method,
+                    "agreement": float(np.linalg.norm(sol.X - ref, 2)
+                                       / np.linalg.norm(ref, 2)),
+                    "relative_residual": record["relative_residual"], "attempts": attempts}
+    return {**out, "converged": False, "route": None, "independent": None,
+            "status": "no route gave an accepted positive definite root",
+            "agreement": None, "relative_residual": None, "attempts": attempts,
+            "reason": "casadi found no accepted positive definite root: " + "; ".join(
+                f"{r['route']}: {r['status']}" for r in attempts)}
 
 
 def _delta_path(model, rho, delta, dmax):
@@ -132,13 +266,21 @@ def _apply_extra_checks(case, count, pd, complete, cas, unique_below=None):
         case.extra["reason"] += (f"; at this delta {pd} positive definite solutions (the "
                                  f"stabilizing one is used); unique at delta = "
                                  f"{unique_below:.3g}")
-    elif cas is not None and not (cas["converged"] and cas["agreement"] <= CASADI_AGREEMENT):
+    elif cas is not None and not cas["converged"]:
         case.verdict = Verdict.INCONCLUSIVE
-        case.extra["reason"] = (f"casadi disagrees: agreement {cas['agreement']:.1e}, "
-                                f"{cas['status']}")
+        case.extra["reason"] = cas["reason"]
+    elif cas is not None and not cas["agreement"] <= CASADI_AGREEMENT:
+        case.verdict = Verdict.INCONCLUSIVE
+        case.extra["reason"] = (f"casadi disagrees: agreement {cas['agreement']:.1e} > "
+                                f"{CASADI_AGREEMENT:.0e} (route {cas['route']}, "
+                                f"{cas['status']})")
     else:
         case.extra["reason"] += (f"; {count} real symmetric solutions, exactly one positive "
                                  "definite")
+        if cas is not None and not cas["independent"]:
+            case.extra["reason"] += ("; casadi's root by Newton from the float64 solution (the "
+                                     "independent routes failed): a refinement, not an "
+                                     "independent solve")
     return case
 
 
@@ -165,8 +307,10 @@ def are_P(ws):
     return claims.summarize_cases(
         this, [case], Rigor.NUMERICAL,
         method="Schur (ordered Hamiltonian) and scipy CARE, agreeing; casadi IPOPT with a "
-               "Cholesky parametrization + Newton (AD Jacobian); all real symmetric solutions "
-               "from the Hamiltonian's invariant subspaces; casadi multistart Newton",
+               "Cholesky parametrization + Newton (AD Jacobian), falling back to the positive "
+               "definite multistart root, then to Newton from the reference (the route used "
+               "is recorded); all real symmetric solutions from the Hamiltonian's invariant "
+               "subspaces; casadi multistart Newton",
         coverage="the model's P",
         tol=ws.tol, holds_reason=case.extra["reason"],
         details={"P": sol.X.tolist(), "summary": sol.summary(), "casadi": cas,
@@ -258,7 +402,9 @@ def are_Q(ws):
         method="Schur and scipy CARE (dual form, indefinite weight) agreeing, or mpmath at "
                f"{riccati_mp.DEFAULT_DPS} digits confirmed at "
                f"{riccati_mp.DEFAULT_DPS + riccati_mp.CHECK_DPS_EXTRA} where float64 fails; "
-               "casadi IPOPT + Newton; all symmetric solutions from the Hamiltonian",
+               "casadi IPOPT + Newton (continuation along delta, then IPOPT at the case, the "
+               "positive definite multistart root, Newton from the reference: the route used "
+               "is recorded per case); all symmetric solutions from the Hamiltonian",
         coverage=f"{len(cases)} (rho, delta) cases, rho from {min(c.rho for c in cases):g} to "
                  f"{max(c.rho for c in cases):g}" if cases else "no case",
         tol=ws.tol,

@@ -27,10 +27,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CasadiSolution", "newton", "ipopt", "multistart_roots", "NEWTON_REL_TOL"]
+__all__ = ["CasadiSolution", "newton", "ipopt", "multistart_roots", "positive_definite_root",
+           "continuation", "relative_residual", "care_closed_loop_abscissa", "NEWTON_REL_TOL",
+           "ATTAINABLE_REL_RESIDUAL"]
 
 # Newton stops when the scaled residual is below this times the size of the scaled terms.
 NEWTON_REL_TOL = 1e-12
+#: The unscaled relative residual a root of an ill-conditioned equation can attain: Newton
+#: accepts an answer below it even when casadi's own (scaled) test did not stop.
+ATTAINABLE_REL_RESIDUAL = NEWTON_REL_TOL * 1e4
 NEWTON_MAX_ITER = 100
 IPOPT_TOL = 1e-24
 IPOPT_MAX_ITER = 3000
@@ -55,7 +60,8 @@ def _scale_of(a, G, q):
     return 2 * np.linalg.norm(a, 2) + np.linalg.norm(G, 2) + np.linalg.norm(q, 2)
 
 
-def _relative_residual(a, G, q, X):
+def relative_residual(a, G, q, X):
+    """||a'X + Xa - XGX + q||_2 over the sum of the 2-norms of its terms (unscaled)."""
     F = a.T @ X + X @ a - X @ G @ X + q
     scale = 2 * np.linalg.norm(a.T @ X, 2) + np.linalg.norm(X @ G @ X, 2) + np.linalg.norm(q, 2)
     return float(np.linalg.norm(F, 2) / scale)
@@ -93,7 +99,7 @@ def newton(a, G, q, X0, D=None):
     -------
     CasadiSolution
         ``converged`` when casadi reports success or the unscaled relative residual is below
-        ``NEWTON_REL_TOL`` times 10^4 (attainable accuracy of an ill-conditioned equation).
+        ``ATTAINABLE_REL_RESIDUAL`` (attainable accuracy of an ill-conditioned equation).
     """
     import casadi as ca
 
@@ -108,8 +114,8 @@ def newton(a, G, q, X0, D=None):
     X0s = X0 / D[:, None] / D[None, :]
     Xs = _from_upper(np.array(rf(X0s[iu])).ravel(), n, iu)
     Xn = D[:, None] * Xs * D[None, :]
-    rel = _relative_residual(a, G, q, Xn) if np.isfinite(Xn).all() else np.inf
-    ok = bool(rf.stats().get("success")) or rel < NEWTON_REL_TOL * 1e4
+    rel = relative_residual(a, G, q, Xn) if np.isfinite(Xn).all() else np.inf
+    ok = bool(rf.stats().get("success")) or rel < ATTAINABLE_REL_RESIDUAL
     return CasadiSolution(Xn, "casadi-newton", ok and np.isfinite(rel), rel,
                           str(rf.stats().get("return_status", "")))
 
@@ -197,6 +203,12 @@ def positive_definite_root(a, G, q, D, starts=IPOPT_STARTS, seed=0):
         if sol.converged and np.linalg.eigvalsh(sol.X)[0] > 0:
             return sol
     return None
+
+
+def care_closed_loop_abscissa(a, G, X):
+    """The largest real part of eig(a - G X): negative when X is the stabilizing solution of
+    a'X + Xa - XGX + q = 0 (the one the Schur method computes; unique when it exists)."""
+    return float(np.max(np.linalg.eigvals(a - G @ X).real))
 
 
 def continuation(data, params, X0, D):
