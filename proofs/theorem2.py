@@ -695,7 +695,7 @@ def v0_case(ws, graph, rho, spec):
               "(1) Q^-1 A + A'Q^-1 - 2 delta^-2 C'C = -rho^2 I - Q^-1 EE'Q^-1 - delta^-2 C'C "
               "(arespecial3 times Q^-1 on both sides), (2) Young's inequality for the cross "
               "term, (3) ||L-bar Pi|| <= ||L-bar|| ||Pi||.",
-    uses=("are.Q",))
+    uses=("are.Q",) + CONDITION_IDS)
 def thm2_V0(ws):
     cases = per_case(ws, v0_case)
     done = [c for c in cases if "steps" in c.extra]

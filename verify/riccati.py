@@ -228,7 +228,12 @@ def _stable_subspace_solution(a, G, q):
         raise SolverError(
             "the Hamiltonian has eigenvalues within rounding of the imaginary axis "
             f"(|Re| <= {1e3 * n * EPS * scale:.1e}): float64 cannot decide solvability")
-    T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    try:
+        T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    except np.linalg.LinAlgError as exc:
+        # LAPACK's reordering fails when eigenvalues are too close to separate: a limit of
+        # float64 on this Hamiltonian, not an answer about the equation
+        raise SolverError(f"ordered Schur form of the Hamiltonian failed: {exc}") from None
     if sdim != n:
         raise NotApplicableError(f"the Hamiltonian has {sdim} stable eigenvalues, not {n}")
     U1, U2 = Z[:n, :n], Z[n:, :n]

@@ -22,7 +22,8 @@ never holding).
 
 "Tends to 0" (the almost-synchronization claims) is decided by :func:`decide_limit`: Aitken's
 extrapolation of the last ladder points estimates the limit, twice on overlapping triples;
-a limit positive beyond the difference of the two estimates is a plateau (violated), a limit
+a limit positive beyond the difference of the two estimates, on a series already flat over
+its last decade, is a plateau (violated), a limit
 consistent with 0 together with a decay exponent whose error bar excludes 0 is decay (holds),
 anything else is inconclusive.
 
@@ -43,7 +44,7 @@ from verify.errors import VerifyError
 __all__ = ["PowerLaw", "TailDecision", "fit_power_law", "ladder", "extend_ladder",
            "predict", "search_tail", "decide_limit", "constants", "EXPONENT_TOL",
            "RATIO_MARGIN", "RHO_LIMIT", "WITNESS_FACTORS", "STRUCTURAL_REL_TOL",
-           "LIMIT_ZERO_REL"]
+           "LIMIT_ZERO_REL", "PLATEAU_FLATNESS"]
 
 #: The local slopes of log h against log rho over the fit window must stay within this of
 #: the fitted exponent for the rate to count as settled (and this is the exponent's error bar).
@@ -64,6 +65,9 @@ RATIO_MARGIN = 0.05
 STRUCTURAL_REL_TOL = 0.02
 #: A limit estimate below this fraction of the last value (plus its error) counts as 0.
 LIMIT_ZERO_REL = 0.01
+#: A positive limit is read off only from a series that changed by at most this fraction of
+#: its last value over the last decade (already on its plateau).
+PLATEAU_FLATNESS = 0.1
 
 
 def constants():
@@ -71,7 +75,8 @@ def constants():
     return {"exponent_tol": EXPONENT_TOL, "window_decades": WINDOW_DECADES,
             "per_decade": PER_DECADE, "rho_limit": RHO_LIMIT,
             "witness_factors": list(WITNESS_FACTORS), "ratio_margin": RATIO_MARGIN,
-            "structural_rel_tol": STRUCTURAL_REL_TOL, "limit_zero_rel": LIMIT_ZERO_REL}
+            "structural_rel_tol": STRUCTURAL_REL_TOL, "limit_zero_rel": LIMIT_ZERO_REL,
+            "plateau_flatness": PLATEAU_FLATNESS}
 
 
 def ladder(rho_max, rho_min=1.0):
@@ -348,7 +353,12 @@ def decide_limit(points):
         return out
     spread = abs(a2 - a1)
     zero_band = spread + LIMIT_ZERO_REL * h[-1]
-    if a2 - spread > LIMIT_ZERO_REL * h[-1]:
+    decade = [v for r, v in pts if r >= pts[-1][0] / 10 ** WINDOW_DECADES * (1 - 1e-12)]
+    change = abs(decade[0] - h[-1]) / h[-1]
+    out["change_over_last_decade"] = change
+    # Extrapolation is fooled by logarithmic convergence (1 / log rho has stable Aitken
+    # estimates far from 0): a positive limit also needs the series to be flat already.
+    if a2 - spread > LIMIT_ZERO_REL * h[-1] and change <= PLATEAU_FLATNESS:
         out.update(verdict="violated", limit=a2, argument=(
             f"the series tends to a positive limit: Aitken's estimates {a1:.6g}, {a2:.6g} "
             f"(last value {h[-1]:.6g} at rho = {pts[-1][0]:g})"))
