@@ -10,6 +10,7 @@ from importlib import resources
 import jsonschema
 import pytest
 
+import verify
 from verify import cli
 
 FAST = ["--graph", "paper-N3", "--rho", "4", "--delta", "0.0004"]
@@ -87,6 +88,13 @@ BAD = [
     (["run", "--graph", "foo:3"], "graph"),
     (["run", "--graph", "missing.csv"], "graph"),
     (["run", "--claims", "nosuch.*"], "--claims"),
+    (["run", "--claims", ""], "--claims: expected at least one pattern"),
+    (["run", "--claims", " , "], "--claims: expected at least one pattern"),
+    (["norms", "--claims", ""], "--claims: expected at least one pattern"),
+    (["run", "--explain", "nosuch.*"], "--explain"),
+    (["run", "--json", "/"], "--json"),
+    (["norms", "--json", "/"], "--json"),
+    (["run", "--graph", "paper-N3", "--graph", "path:3"], "--graph: the same graph"),
     (["norms", "--protocol", "half"], "usage"),
     (["frobnicate"], "usage"),
     ([], "usage"),
@@ -109,3 +117,87 @@ def test_bad_model_file_writes_nothing(tmp_path):
     target = tmp_path / "results.json"
     code, _ = run_cli("run", "--model", str(bad), "--json", str(target))
     assert code == 2 and not target.exists()
+
+
+def test_version(capsys):
+    proc = subprocess.run([sys.executable, "-m", "verify", "--version"], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"verify {verify.__version__}"
+    assert proc.stderr == ""
+    code, text = run_cli("--version")
+    assert code == 0 and verify.__version__ in text
+
+
+def write(path, text):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return str(path)
+
+
+def norms_doc(capsys, *argv):
+    code = cli.main(["norms", "--protocol", "full", "--rho", "4", *argv, "--json", "-"])
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    jsonschema.validate(doc, schema("norms.schema.json"))
+    return code, doc
+
+
+def test_two_graphs_with_the_same_file_name_are_both_computed(tmp_path, capsys):
+    """a/g.csv and b/g.csv used to be refused ('each graph once'), and in one Workspace the
+    second got the first's norms (cached by name)."""
+    path3 = write(tmp_path / "a" / "g.csv", "2,1\n3,2\n")
+    star3 = write(tmp_path / "b" / "g.csv", "2,1\n3,1\n")
+    code, doc = norms_doc(capsys, "--graph", path3, "--graph", star3)
+    assert code == 0
+    first, second = doc["records"]
+    assert [g["name"] for g in doc["inputs"]["graphs"]] == ["g", "g#2"]
+    assert (first["graph"], second["graph"]) == ("g", "g#2")
+    _, alone = norms_doc(capsys, "--graph", star3)
+    assert second["h2_xbar"] == alone["records"][0]["h2_xbar"] != first["h2_xbar"]
+
+
+def test_the_same_graph_twice_is_refused(tmp_path, capsys):
+    one = write(tmp_path / "a" / "g.csv", "2,1\n3,2\n")
+    two = write(tmp_path / "b" / "other.toml", "N = 3\nedges = [[3, 2], [2, 1, 1.0]]\n")
+    code = cli.main(["norms", "--graph", one, "--graph", two])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert err[0].startswith("error: --graph: the same graph was given twice")
+    assert one in err[0] and two in err[0]
+
+
+def test_distinct_graphs_names_and_keys():
+    from verify.graph import Graph
+
+    a, b, c = (Graph.from_edges(3, e) for e in ([(2, 1), (3, 2)], [(2, 1), (3, 1)],
+                                               [(2, 1), (3, 1, 2.0)]))
+    out = cli.distinct_graphs([a, b, c], ["x", "y", "z"])
+    assert [g.name for g in out] == ["custom", "custom#2", "custom#3"]
+    assert [g.key for g in out] == [a.key, b.key, c.key]
+
+
+def test_norms_without_spanning_tree_is_not_applicable(capsys):
+    from verify.graph import builtin_graph
+
+    code, doc = norms_doc(capsys, "--graph", "nospan:5:1")
+    (rec,) = doc["records"]
+    unreached = builtin_graph("nospan:5:1").unreached_nodes()
+    assert code == 0 and rec["status"] == "not_applicable"
+    assert "no directed spanning tree" in rec["reason"]
+    assert "{" + ",".join(map(str, unreached)) + "} are not reached" in rec["reason"]
+    assert "Lyapunov" not in rec["reason"] and "h2_xbar" not in rec
+
+
+def test_zero_weight_edge_is_no_edge_for_the_spanning_tree(tmp_path, capsys):
+    broken = write(tmp_path / "z.csv", "i,j,weight\n2,1,1\n3,2,0\n")
+    code, doc = norms_doc(capsys, "--graph", broken)
+    (rec,) = doc["records"]
+    assert rec["status"] == "not_applicable" and "{3} are not reached" in rec["reason"]
+    assert doc["inputs"]["graphs"][0]["edges"] == [[2, 1, 1]]
+
+
+def test_partial_norms_without_spanning_tree_table(capsys):
+    code = cli.main(["norms", "--protocol", "partial", "--graph", "nospan:5:1", "--rho", "4",
+                     "--delta", "0.0004"])
+    text = capsys.readouterr().out
+    assert code == 0 and "not_applicable: graph nospan:5:1: no directed spanning tree" in text

@@ -530,3 +530,85 @@ def test_fuzz_builtin_names(spec):
     except InputError:
         return
     assert g.name == spec
+
+
+# ----------------------------------------------------------------------------- identity, CSV
+
+
+def test_key_is_the_content_not_the_name():
+    a = Graph.from_edges(3, [(2, 1), (3, 2, 0.5)])
+    assert a.key == Graph.from_edges(3, [(3, 2, 0.5), (2, 1, 1.0)], name="other").key
+    assert a.key == Graph.from_adjacency([[0, 0, 0], [1, 0, 0], [0, 0.5, 0]]).key
+    assert a.key == a.renamed("x").key and a.renamed("x").name == "x"
+    assert a.renamed("x").edges() == a.edges() and a.renamed("x") != a
+    assert a.key != Graph.from_edges(3, [(2, 1), (3, 2, 0.5 + 1e-16 * 4)]).key
+    assert a.key != Graph.from_edges(3, [(2, 1), (3, 1, 0.5)]).key
+    assert a.key != Graph.from_edges(4, [(2, 1), (3, 2, 0.5)]).key
+    assert a.key == Graph.from_edges(3, [(2, 1), (3, 2, 0.5), (1, 3, 0)]).key  # 0: no edge
+    assert isinstance(a.key, str) and len(a.key) == 64
+    assert builtin_graph("path:3").key == builtin_graph("paper-N3").key
+
+
+def test_workspace_caches_by_content_not_name():
+    """Two from_edges graphs with the default name used to share one H2 norm."""
+    from verify.model import builtin_model
+    from verify.workspace import Selection, Workspace, default_cases
+
+    path3 = Graph.from_edges(3, [(2, 1), (3, 2)])
+    star3 = Graph.from_edges(3, [(2, 1), (3, 1)])
+    assert path3.name == star3.name == "custom"
+    model = builtin_model("paper")
+
+    def ws(*graphs):
+        return Workspace(Selection(model, list(graphs), default_cases([4.0])))
+
+    both = ws(path3, star3)
+    h_path, h_star = both.h2("full", path3, 4.0).value, both.h2("full", star3, 4.0).value
+    assert h_path == ws(path3).h2("full", path3, 4.0).value
+    assert h_star == ws(star3).h2("full", star3, 4.0).value
+    assert h_path != h_star
+    assert both.W2(path3) is not both.W2(star3)
+    same = Graph.from_edges(3, [(2, 1), (3, 2)], name="again")
+    assert both.h2("full", same, 4.0) is both.h2("full", path3, 4.0)
+
+
+def test_zero_weights_never_make_a_spanning_tree(tmp_path):
+    g = Graph.from_edges(3, [(2, 1, 1.0), (3, 2, 0.0)])
+    assert not g.has_spanning_tree() and g.unreached_nodes() == [3]
+    dense = np.array([[0, 0, 0], [1.0, 0, 0], [0, 0, 0]])
+    explicit = sp.csr_array((np.array([1.0, 0.0]), (np.array([1, 2]), np.array([0, 1]))),
+                            shape=(3, 3))
+    assert explicit.nnz == 2
+    for h in (Graph.from_adjacency(explicit), Graph.from_adjacency(dense),
+              load_graph(write(tmp_path, "z.csv", "2,1\n3,2,0\n")),
+              load_graph(write(tmp_path, "z.toml", "N = 3\nedges = [[2, 1], [3, 2, 0]]\n"))):
+        assert h.key == g.key and not h.has_spanning_tree() and h.num_edges == 1
+    assert "{3} are not reached" in g.spanning_tree_reason()
+
+
+@pytest.mark.parametrize("text, shown, hint", [
+    ("1;2\n2;3\n", "1;2", "';'"),
+    ("2;1;0.5\n", "2;1;0.5", "';'"),
+    ("i;j;weight\n2;1\n", "i;j;weight", "';'"),
+    ("2\t1\n", "2\\t1", "a tab"),
+    ("2 1\n", "2 1", "spaces"),
+])
+def test_csv_other_separators_are_refused_at_line_1(tmp_path, text, shown, hint):
+    err = raises_input(load_graph, write(tmp_path, "s.csv", text), field="graph file",
+                       match="line 1")
+    assert str(err).startswith(f"graph file {tmp_path / 's.csv'}: line 1: expected "
+                               "'i,j[,weight]'")
+    assert shown in str(err) and f"not {hint}" in str(err)
+
+
+@pytest.mark.parametrize("header", ["i,j,weight", "i,j", "source,target", "from, to, w",
+                                    '"i","j","weight"', "a_i,a_j,w1"])
+def test_csv_clear_headers_are_skipped(tmp_path, header):
+    g = load_graph(write(tmp_path, "h.csv", f"{header}\n2,1\n3,2,0.5\n"))
+    assert g.edges() == [(2, 1, 1.0), (3, 2, 0.5)]
+
+
+@pytest.mark.parametrize("first", ["i,j,weight,extra", "i,2", "x,y;z", "1e3,x", "nan,inf", "-"])
+def test_csv_unclear_first_lines_are_data(tmp_path, first):
+    raises_input(load_graph, write(tmp_path, "u.csv", f"{first}\n2,1\n"),
+                 field="graph file", match="line 1: expected 'i,j[,weight]'")

@@ -19,6 +19,8 @@ families (:func:`builtin_graph`) and files (:func:`load_graph`). Every bad input
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import math
 import numbers
@@ -366,7 +368,14 @@ class Graph:
 
     Notes
     -----
-    Equality and hashing use ``name``, ``N`` and the exact weights.
+    Equality and hashing use ``name``, ``N`` and the exact weights. :attr:`key` is a
+    fingerprint of the content alone (``N`` and the weighted edges, not the name): caches
+    of computations on a graph are keyed by it, so two graphs that share a name never share
+    a result, and one graph under two names is computed once.
+
+    A weight of 0 means no edge: it is dropped when the graph is built (from edges, a
+    matrix, a file or networkx), so the Laplacian, :meth:`edges` and the spanning-tree
+    decision see only the positive weights.
     """
 
     name: str
@@ -541,6 +550,36 @@ class Graph:
         if name is None:
             name = G.graph.get("name") or "networkx"
         return cls(name, _coo(N, rows, cols, weights), labels=tuple(labels))
+
+    # ---------------------------------------------------------------- identity
+
+    @cached_property
+    def key(self):
+        """str: Content fingerprint: SHA-256 (hex) of ``N`` and the sorted weighted edges.
+
+        Independent of :attr:`name` and :attr:`labels`; equal for two graphs exactly when
+        they have the same N and the same edges (i, j) with bit-identical weights a_ij > 0.
+        Use it, not the name, to key caches of computations on a graph.
+        """
+        w = self.weights
+        digest = hashlib.sha256(f"verify.graph/1;N={self.N};".encode())
+        for array, dtype in ((w.indptr, "<i8"), (w.indices, "<i8"), (w.data, "<f8")):
+            digest.update(np.ascontiguousarray(array, dtype=dtype).tobytes())
+            digest.update(b";")
+        return digest.hexdigest()
+
+    def renamed(self, name):
+        """Return the same graph (weights, labels) under another name.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        Graph
+        """
+        return dataclasses.replace(self, name=name)
 
     # ---------------------------------------------------------------- basic views
 
@@ -963,12 +1002,28 @@ def _csv_float(text):
         return None
 
 
-def _csv_line(fields, where):
+#: A header field: a name such as i, j, weight, source, a_ij (optionally quoted).
+_HEADER_FIELD = re.compile(r"""(["']?)[A-Za-z_][A-Za-z0-9_ ]*\1""")
+#: Separators other than the comma that a CSV edge list is sometimes written with.
+_OTHER_SEPARATORS = ((";", "';'"), ("\t", "a tab"), ("|", "'|'"), (" ", "spaces"))
+
+
+def _csv_header(fields):
+    """True when the fields are clearly a header: 2 or 3 names, none of them a number."""
+    return len(fields) in (2, 3) and all(_HEADER_FIELD.fullmatch(f) and _csv_float(f) is None
+                                         for f in fields)
+
+
+def _csv_line(fields, where, line):
     """Parse the fields of one CSV data line into ``(i, j)`` or ``(i, j, w)``."""
     parsed = [_csv_int(f) for f in fields[:2]] + [_csv_float(f) for f in fields[2:]]
     if len(fields) not in (2, 3) or None in parsed:
-        raise InputError(where, "expected 'i,j' or 'i,j,weight' with integer node ids and "
-                         f"a numeric weight, got {_show(','.join(fields))}")
+        hint = ""
+        if len(fields) == 1:
+            hint = next((f" (the separator is ',', not {label})"
+                         for sep, label in _OTHER_SEPARATORS if sep in line.strip()), "")
+        raise InputError(where, "expected 'i,j[,weight]' (comma-separated, integer node ids "
+                         f"and a numeric weight), got {_show(line.strip())}{hint}")
     return tuple(parsed)
 
 
@@ -995,11 +1050,11 @@ def _parse_csv(text, name):
         if not line:
             continue
         fields = [f.strip() for f in line.split(",")]
-        if first and all(_csv_float(f) is None for f in fields):
+        if first and _csv_header(fields):
             first = False
             continue
         first = False
-        edges.append(_csv_line(fields, f"line {lineno}"))
+        edges.append(_csv_line(fields, f"line {lineno}", line))
         lines.append(lineno)
     if N is None:
         if not edges:
@@ -1072,10 +1127,18 @@ def load_graph(spec):
 
         * TOML / JSON: keys ``N`` and ``edges = [[i, j, weight], ...]`` (weight optional),
           or ``adjacency`` (row i holds a_ij); optional ``name`` (default: the file stem).
-        * CSV: one edge ``i,j[,weight]`` per line; blank lines and ``#`` comments are
-          skipped; a first line with no number in it (a header such as ``i,j,weight``) is
-          skipped; ``N`` comes from a comment ``# N = 7`` or else is the largest node id.
-          The name is the file stem.
+        * CSV: one edge ``i,j[,weight]`` per line, separated by commas (a line with
+          ``;``, tabs or spaces instead is refused, naming the line); blank lines and ``#``
+          comments are skipped; the first data line is skipped as a header only when it
+          is clearly one: 2 or 3 names and no number (``i,j,weight``, ``source,target``);
+          ``N`` comes from a comment ``# N = 7`` or else is the largest node id. The name
+          is the file stem.
+
+        In every format a weight must be a finite real number >= 0, and a weight of 0
+        means no edge (it is dropped, so it can neither make nor break a spanning tree).
+        Names are not made unique here: two files ``a/g.csv`` and ``b/g.csv`` are both
+        named ``g`` (the command line renames the second ``g#2``); :attr:`Graph.key`
+        tells graphs apart by content.
 
     Returns
     -------

@@ -100,7 +100,12 @@ def proof_norms(loop, ws):
 
 
 def norms_record(ws, protocol, graph, spec, with_hinf=True):
-    """One ``verify.norms/1`` record for a case; failures are recorded, not raised."""
+    """One ``verify.norms/1`` record for a case; failures are recorded, not raised.
+
+    A graph without a directed spanning tree (decided on the positive weights) gives status
+    ``not_applicable`` and a reason naming the nodes no root reaches: both protocols need
+    the tree (L-bar is singular without one), so no closed loop is built.
+    """
     rec = {"graph": graph.name, "N": graph.N, "protocol": protocol,
            "rho": spec.rho, "delta": None, "delta_how": None}
     try:
@@ -110,6 +115,9 @@ def norms_record(ws, protocol, graph, spec, with_hinf=True):
             delta, how = ws.delta_for(spec.rho, spec.delta)
             rec["delta"], rec["delta_how"] = delta, how
             rec["Q"] = ws.Q(spec.rho, delta).X.tolist()
+        if not graph.has_spanning_tree():
+            raise NotApplicableError(f"graph {graph.name}: {graph.spanning_tree_reason()}; "
+                                     "the protocols need a directed spanning tree")
         loop = ws.loop(protocol, graph, spec.rho, delta)
         red = loop.proof
         eigs = np.linalg.eigvals(red.A)

@@ -2,30 +2,82 @@
 
 import datetime
 import json
+import math
 import os
 import platform
 import subprocess
 import sys
 import tempfile
+import textwrap
+from collections.abc import Mapping
+from enum import Enum
 from importlib import metadata
 from pathlib import Path
 
 import verify
+from verify.errors import InputError
 
 RESULTS_SCHEMA = "verify.results/1"
 PACKAGES = ("numpy", "scipy", "sympy", "cvxpy", "clarabel", "casadi", "matplotlib",
             "python-flint", "mpmath", "networkx")
 
 
+def check_output_path(path, flag="--json"):
+    """Refuse, before any work, an output path that cannot be written.
+
+    ``-`` (standard output) always passes. Otherwise the path must not be a directory (nor
+    end in a path separator), the nearest existing folder on its way must be a directory
+    (not a regular file), and a file must be creatable there (probed with a temporary file
+    that is removed at once). Folders that do not exist yet are created when writing.
+
+    Raises
+    ------
+    InputError
+        ``<flag>: ...`` saying what is wrong with the path.
+    """
+    text = os.fspath(path) if isinstance(path, os.PathLike) else str(path)
+    if text == "-":
+        return
+    if not text.strip():
+        raise InputError(flag, "expected a file path or '-', got ''")
+    p = Path(text)
+    if p.is_dir() or text.endswith(("/", os.sep)):
+        raise InputError(flag, f"expected a file path, got the directory {text!r}")
+    if p.exists() and not p.is_file():
+        if not os.access(p, os.W_OK):
+            raise InputError(flag, f"cannot write to {text!r}: permission denied")
+        return  # a device or a pipe (e.g. /dev/null): written directly
+    folder = p.absolute().parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise InputError(flag, f"cannot create {text!r}: {str(folder)!r} is not a directory")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".verify-probe-", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise InputError(flag, f"cannot write in {str(folder)!r}: "
+                         f"{exc.strerror or type(exc).__name__}") from None
+    os.close(fd)
+    Path(probe).unlink(missing_ok=True)
+
+
 def write_atomic(path, text):
     """Write text to path through a temporary file in the same folder and a rename, so that a
-    reader never sees a half-written file. ``-`` writes to standard output."""
+    reader never sees a half-written file. ``-`` writes to standard output; an existing
+    device or pipe (``/dev/null``) is written directly; a symbolic link is written through
+    (its target is replaced, the link stays)."""
     if str(path) == "-":
         sys.stdout.write(text)
         if not text.endswith("\n"):
             sys.stdout.write("\n")
         return
     path = Path(path)
+    if path.is_symlink():
+        path = path.resolve()
+    if path.exists() and not path.is_file() and not path.is_dir():
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        return
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -37,23 +89,76 @@ def write_atomic(path, text):
         raise
 
 
+#: How :func:`to_json` writes a float that is not finite (JSON has no such numbers).
+NONFINITE = {"inf": "inf", "-inf": "-inf", "nan": "nan"}
+
+
 def to_json(document):
-    return json.dumps(document, indent=2, allow_nan=False, default=_json_default) + "\n"
+    """The document as JSON text (indented, ending in a newline).
+
+    Non-finite numbers, anywhere in the document (nested dicts and lists, numpy scalars and
+    arrays, objects with ``to_dict()``), follow one rule: ``+inf`` becomes the string
+    ``"inf"``, ``-inf`` the string ``"-inf"`` and NaN the string ``"nan"``. (Fields that
+    ``Case``/``Result.to_dict`` already convert keep their conversion: there lhs, rhs and
+    margin are ``"inf"``/``"-inf"``, and ``null`` for NaN.) The JSON Schema files accept
+    these strings for the number fields that may carry them. numpy scalars become Python
+    numbers, arrays nested lists, tuples lists, enums their value; dictionary keys that are
+    not strings become strings (``str(key)``, numbers as JSON writes them).
+    """
+    return json.dumps(jsonable(document), indent=2, allow_nan=False) + "\n"
 
 
-def _json_default(obj):
+def _float(x):
+    if math.isfinite(x):
+        return x
+    if math.isnan(x):
+        return NONFINITE["nan"]
+    return NONFINITE["inf"] if x > 0 else NONFINITE["-inf"]
+
+
+def _key(k):
+    if isinstance(k, str):
+        return k
+    k = jsonable(k)
+    if isinstance(k, bool) or k is None:
+        return json.dumps(k)
+    if isinstance(k, (int, float)):
+        return json.dumps(k) if not isinstance(k, float) or math.isfinite(k) else _float(k)
+    return k if isinstance(k, str) else str(k)
+
+
+def jsonable(obj, _depth=0):
+    """A copy of obj made of dict, list, str, int, finite float, bool and None (see
+    :func:`to_json` for the rules)."""
     import numpy as np
 
+    if _depth > 200:
+        raise ValueError("document nested more than 200 levels deep (a cycle?)")
+    d = _depth + 1
+    if obj is None or isinstance(obj, (str, bool)):
+        return obj
+    if isinstance(obj, int):
+        return int(obj)
+    if isinstance(obj, float):
+        return _float(float(obj))
+    if isinstance(obj, Mapping):
+        return {_key(k): jsonable(v, d) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v, d) for v in obj]
     if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
+        return jsonable(obj.tolist(), d)
     if isinstance(obj, np.bool_):
         return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.floating):
+        return _float(float(obj))
+    if isinstance(obj, Enum):
+        return jsonable(obj.value, d)
     if hasattr(obj, "to_dict"):
-        return obj.to_dict()
+        return jsonable(obj.to_dict(), d)
     if hasattr(obj, "value"):
-        return obj.value
+        return jsonable(obj.value, d)
     raise TypeError(f"not JSON serializable: {type(obj).__name__}")
 
 
@@ -95,19 +200,134 @@ def _fmt_margin(result):
     return f"{m:+.3g}" + ("" if result.margin_kind == "relative" else " abs")
 
 
-def format_row(result, width=150):
-    reason = result.reason.replace("\n", " ")
-    row = (f"{result.claim.id:<34} {result.verdict.value:<15} {result.rigor.value:<10} "
-           f"{_fmt_margin(result):>12}  ")
+#: Width of the printed table (the reason column takes what the other columns leave).
+TABLE_WIDTH = 150
+#: The mark after a claim id whose check evaluated rho outside the selection.
+BEYOND_MARK = "*"
+_ID_WIDTH = 34
+
+
+def searched_beyond(result):
+    """``result.details["searched_beyond"]`` when the check evaluated rho outside the
+    selection (a dict such as ``{"rho_max": 1e8, "why": "..."}``), else None."""
+    details = getattr(result, "details", None)
+    value = details.get("searched_beyond") if isinstance(details, Mapping) else None
+    if value is None or value is False or value == {}:
+        return None
+    return value if isinstance(value, Mapping) else {"why": str(value)}
+
+
+def _row_prefix(result):
+    mark = BEYOND_MARK if searched_beyond(result) else ""
+    return (f"{result.claim.id + mark:<{_ID_WIDTH}} {result.verdict.value:<15} "
+            f"{result.rigor.value:<10} {_fmt_margin(result):>12}  ")
+
+
+def _one_line(text):
+    return " ".join(str(text).split())
+
+
+def reason_cut(result, width=TABLE_WIDTH):
+    """True when :func:`format_row` cuts the reason (and ends it in ``...``)."""
+    return len(_one_line(result.reason)) > max(width - len(_row_prefix(result)), 30)
+
+
+def format_row(result, width=TABLE_WIDTH, verbose=False):
+    """One table row: id (marked ``*`` when it searched beyond the selection's rho),
+    verdict, rigor, margin and the reason, cut at ``...`` to fit ``width``, or with
+    ``verbose`` in full, wrapped under the reason column."""
+    reason = _one_line(result.reason)
+    row = _row_prefix(result)
     room = max(width - len(row), 30)
+    if verbose:
+        lines = textwrap.wrap(reason, room, break_long_words=True, break_on_hyphens=False)
+        return row + ("\n" + " " * len(row)).join(lines or [""])
     if len(reason) > room:
         reason = reason[:room - 3] + "..."
     return row + reason
 
 
 def table_header():
-    return (f"{'claim':<34} {'verdict':<15} {'rigor':<10} {'margin':>12}  reason\n"
+    return (f"{'claim':<{_ID_WIDTH}} {'verdict':<15} {'rigor':<10} {'margin':>12}  reason\n"
             + "-" * 110)
+
+
+def _fmt_value(v):
+    if isinstance(v, bool) or v is None:
+        return str(v)
+    if isinstance(v, (int, float)) or type(v).__module__ == "numpy":
+        try:
+            return f"{float(v):.6g}"
+        except (TypeError, ValueError):
+            pass
+    return str(v)
+
+
+def table_notes(results, width=TABLE_WIDTH, verbose=False):
+    """The lines printed under the table: what the ``*`` mark means (when a claim has it)
+    and how to read reasons that were cut."""
+    notes = []
+    beyond = [(r.claim.id, searched_beyond(r)) for r in results if searched_beyond(r)]
+    if beyond:
+        tops = [b.get("rho_max") for _, b in beyond if b.get("rho_max") is not None]
+        numeric = [t for t in tops if isinstance(t, (int, float)) and not isinstance(t, bool)]
+        top = max(numeric) if numeric else (tops[0] if tops else None)
+        upto = f": up to rho = {_fmt_value(top)}" if top is not None else ""
+        ids = ", ".join(cid for cid, _ in beyond)
+        notes.append(f"{BEYOND_MARK} searched beyond the selection's rho{upto} ({ids}); "
+                     "see --explain ID")
+    if not verbose:
+        cut = [r.claim.id for r in results if reason_cut(r, width)]
+        if cut:
+            notes.append(f"{len(cut)} reason(s) cut at '...': -v prints them in full, "
+                         "--explain ID prints one claim in detail")
+    return notes
+
+
+def compact_json(obj, indent=2, width=100, _level=0):
+    """Pretty-printed JSON that keeps a container on one line when it fits in ``width``
+    (numbers as :func:`to_json` writes them)."""
+    obj = jsonable(obj) if _level == 0 else obj
+    flat = json.dumps(obj, allow_nan=False)
+    pad = " " * (indent * _level)
+    if not isinstance(obj, (dict, list)) or not obj or len(pad) + len(flat) <= width:
+        return flat
+    inner = " " * (indent * (_level + 1))
+    if isinstance(obj, dict):
+        items = [f"{inner}{json.dumps(k)}: "
+                 f"{compact_json(v, indent, width, _level + 1).lstrip()}" for k, v in obj.items()]
+        return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+    items = [inner + compact_json(v, indent, width, _level + 1).lstrip() for v in obj]
+    return "[\n" + ",\n".join(items) + "\n" + pad + "]"
+
+
+def explain(result, width=100):
+    """The full account of one result for ``verify run --explain``: the claim (reference,
+    statement, uses) and the result (verdict, full reason, coverage, method, margin, the
+    search beyond the selection, witness as compact JSON)."""
+    c = result.claim
+    wrap = lambda label, text: textwrap.fill(  # noqa: E731
+        _one_line(text) or "-", width, initial_indent=f"  {label:<11}",
+        subsequent_indent=" " * 13, break_long_words=True, break_on_hyphens=False)
+    mark = f" {BEYOND_MARK}" if searched_beyond(result) else ""
+    lines = [f"== {c.id}{mark}: {result.verdict.value} ({result.rigor.value}) ==",
+             wrap("ref:", c.ref), wrap("statement:", c.statement),
+             wrap("uses:", ", ".join(c.uses) if c.uses else "-"),
+             wrap("reason:", result.reason), wrap("coverage:", result.coverage),
+             wrap("method:", result.method),
+             wrap("margin:", "-" if result.margin is None else
+                  f"{_fmt_value(result.margin)} ({result.margin_kind})")]
+    beyond = searched_beyond(result)
+    if beyond:
+        lines.append(wrap("beyond:", "searched beyond the selection's rho: " + "; ".join(
+            f"{k} = {_fmt_value(v)}" for k, v in beyond.items())))
+    if result.witness is None:
+        lines.append("  witness:   null")
+    else:
+        body = compact_json(result.witness, width=width - 13).splitlines()
+        lines.append("  witness:   " + body[0])
+        lines += [" " * 13 + line for line in body[1:]]
+    return "\n".join(lines)
 
 
 def verdict_counts(results):

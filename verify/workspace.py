@@ -218,7 +218,7 @@ class Workspace:
             Q = self.Q(rho, delta).X
             return protocols.protocol2(self.model, graph, rho, delta, P, Q)
 
-        return self.memo(("loop", protocol, graph.name, rho, delta), build)
+        return self.memo(("loop", protocol, graph.key, rho, delta), build)
 
     def h2(self, protocol, graph, rho, delta=None):
         """H2 of T_{w x-bar}, on the sync-error realization in the proof's (block-triangular)
@@ -228,14 +228,14 @@ class Workspace:
             return norms.h2_norm(red.A, red.B, red.C, self.tol,
                                  certificate=self.certificate(protocol, graph, rho, delta))
 
-        return self.memo(("h2", protocol, graph.name, rho, delta), compute)
+        return self.memo(("h2", protocol, graph.key, rho, delta), compute)
 
     def certificate(self, protocol, graph, rho, delta=None):
         """The Hurwitz certificate of the sync-error state matrix, in the proof's coordinates
         (similar to the (x-bar, chi-bar[, x-tilde]) realization, so the same eigenvalues)."""
         from verify.lyapunov import hurwitz_certificate
 
-        return self.memo(("cert", protocol, graph.name, rho, delta),
+        return self.memo(("cert", protocol, graph.key, rho, delta),
                           lambda: hurwitz_certificate(
                               self.loop(protocol, graph, rho, delta).proof.A, self.tol))
 
@@ -244,12 +244,12 @@ class Workspace:
         """W2 of the graph (verify.bounds.compute_W2): sup over rho >= 1 of rho ||T2^-1||."""
         from verify import bounds
 
-        return self.memo(("W2", graph.name), lambda: bounds.compute_W2(
+        return self.memo(("W2", graph.key), lambda: bounds.compute_W2(
             self.model.A, np.asarray(graph.reduced_laplacian(), float), self.tol))
 
     def constants(self, graph):
         """M, W, the corrected M_c, W_c and the norms they are made of, with W2's upper value."""
         from verify import bounds
 
-        return self.memo(("constants", graph.name), lambda: bounds.constants(
+        return self.memo(("constants", graph.key), lambda: bounds.constants(
             self.model, graph, self.P().X, self.W2(graph).upper))
