@@ -225,14 +225,14 @@ def loop_h2(ws, graph, rho):
     DIRECT_RHO_MAX, the exact time scaling beyond."""
     if rho <= DIRECT_RHO_MAX:
         return ws.h2("full", graph, rho)
-    return ws.memo(("thm1.h2_scaled", graph.name, rho), lambda: asymptotics.scaled_h2(
+    return ws.memo(("thm1.h2_scaled", graph.key, rho), lambda: asymptotics.scaled_h2(
         asymptotics.protocol1_scaled(ws.model.with_full_state(), graph, 1 / rho, ws.P().X),
         rho, ws.tol))
 
 
 def limit_coefficients(ws, graph):
     """verify.asymptotics.limit_h2 of the graph (memoized)."""
-    return ws.memo(("thm1.limit", graph.name), lambda: asymptotics.limit_h2(
+    return ws.memo(("thm1.limit", graph.key), lambda: asymptotics.limit_h2(
         ws.model.with_full_state(), graph, ws.P().X, ws.tol))
 
 

@@ -270,7 +270,7 @@ def loop_h2(ws, graph, rho, delta):
             raise UntrustworthyError(
                 f"float64 H2 of the {order}-state loop fails its certificate or error bound "
                 f"(block-triangular coordinates): {exc}") from None
-    return ws.memo(("thm2.h2", graph.name, rho, delta), compute)
+    return ws.memo(("thm2.h2", graph.key, rho, delta), compute)
 
 
 def proof_similarity(ws, graph, rho, delta):
@@ -279,13 +279,13 @@ def proof_similarity(ws, graph, rho, delta):
     def compute():
         loop = ws.loop("partial", graph, rho, delta)
         return similarity_check(loop.sync_error, loop.proof, loop.to_proof)
-    return ws.memo(("thm2.similarity", graph.name, rho, delta), compute)
+    return ws.memo(("thm2.similarity", graph.key, rho, delta), compute)
 
 
 def original_certificate(ws, graph, rho, delta):
     """The checked certificate of the sync-error realization in its original coordinates
     (x-bar, x-tilde, chi-bar): independent of the block-triangular form."""
-    return ws.memo(("thm2.cert_original", graph.name, rho, delta), lambda: hurwitz_certificate(
+    return ws.memo(("thm2.cert_original", graph.key, rho, delta), lambda: hurwitz_certificate(
         ws.loop("partial", graph, rho, delta).sync_error.A, ws.tol))
 
 
@@ -300,7 +300,7 @@ def original_h2(ws, graph, rho, delta):
         except VerifyError as exc:
             return {"trustworthy": False, "reason": str(exc)}
         return {"trustworthy": True, "value": h.value, "lower": h.lower, "upper": h.upper}
-    return ws.memo(("thm2.h2_original", graph.name, rho, delta), compute)
+    return ws.memo(("thm2.h2_original", graph.key, rho, delta), compute)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -321,7 +321,7 @@ def _network_block(ws, graph, rho):
         Lbar = np.asarray(graph.reduced_laplacian(), float)
         A2 = np.kron(np.eye(graph.N - 1), ws.model.A) - rho * np.kron(Lbar, np.eye(n))
         return hurwitz_certificate(A2, ws.tol)
-    return ws.memo(("thm2.netblock", graph.name, rho), compute)
+    return ws.memo(("thm2.netblock", graph.key, rho), compute)
 
 
 NETWORK_BLOCK = "I kron A - rho L-bar kron I"

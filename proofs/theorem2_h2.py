@@ -52,7 +52,7 @@ def tweinf_case(ws, graph, rho, spec, scale=1.0):
                             f"{rho * g.upper:.4g}")
     if graph.N - 1 <= NETWORK_SIZE_MAX_N:
         try:
-            net = ws.memo(("thm2.hinf_Twe", graph.name, rho, delta), lambda: hinf_scaled(
+            net = ws.memo(("thm2.hinf_Twe", graph.key, rho, delta), lambda: hinf_scaled(
                 np.kron(np.eye(graph.N - 1), agent(ws, rho, delta)["Ao"]),
                 np.kron(Lbar @ Pi, ws.model.E), np.eye((graph.N - 1) * ws.model.n), ws.tol))
         except VerifyError as exc:
@@ -253,7 +253,7 @@ def _factorization(ws):
                 delta, _, _ = resolve(ws, rho, spec)
             except VerifyError:
                 continue
-            return ws.memo(("thm2.factorization", g.name, rho, delta),
+            return ws.memo(("thm2.factorization", g.key, rho, delta),
                             lambda: factorization_check(ws, g, rho, delta))
     return None
 
