@@ -87,14 +87,22 @@ def test_mixed_graphs_keep_the_good_one():
     assert verdicts["path:3"] is Verdict.HOLDS
 
 
+SPECIAL = {
+    # A Hurwitz: every condition holds trivially
+    "hurwitz": ([[-1.0, 1.0], [0.0, -2.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0], [1.0]]),
+    # two inputs, one output, a disturbance in im B (mimo4 is exercised in test_theorem2)
+    "two-inputs": ([[0.0, 1.0], [0.0, 0.0]], [[1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0]],
+                   [[0.0], [1.0]]),
+}
+
+
 @pytest.mark.parametrize("model, graph", [
     ("paper", "path:2"),                 # N = 2: L-bar is 1 x 1
-    ("hurwitz", "ring:3"),               # A Hurwitz: every condition holds trivially
-    ("mimo4", "star:3"),                 # several inputs and outputs
+    ("hurwitz", "ring:3"),
+    ("two-inputs", "star:3"),
 ])
 def test_inputs_meeting_every_hypothesis_complete(model, graph):
-    m = make_model([[-1.0, 1.0], [0.0, -2.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0], [1.0]],
-                   name="hurwitz") if model == "hurwitz" else builtin_model(model)
+    m = make_model(*SPECIAL[model], name=model) if model in SPECIAL else builtin_model(model)
     results, code = run_all(m, [builtin_graph(graph)])
     assert_no_internal_error(results, code)
     assert results["thm1.sync"].verdict is Verdict.HOLDS
