@@ -243,13 +243,15 @@ def _delta_path(model, rho, delta, dmax):
     return (lambda d: riccati.care_data_Q(model, rho, d)), params
 
 
-def _apply_extra_checks(case, count, pd, complete, cas, unique_below=None):
+def _apply_extra_checks(case, count, pd, complete, cas, unique_below=None, existential=False):
     """Uniqueness and the casadi agreement on a case whose definiteness holds.
 
-    For (arespecial3) the paper's claim is existential ("there exists delta small enough such
-    that Q_rho > 0 is the unique solution"): several positive definite solutions at the case's
-    delta leave the claim standing when a smaller delta makes it unique (``unique_below``);
-    the case records both, and the protocol uses the stabilizing solution."""
+    For (arespecial3) the paper's claim is existential (``existential``: "there exists delta
+    small enough such that Q_rho > 0 is the unique solution"): several positive definite
+    solutions at the case's delta leave the claim standing when a smaller delta makes it
+    unique (``unique_below``); the case records both, and the protocol uses the stabilizing
+    solution. When no delta of the finite search does, the claim is not refuted either (a
+    finite search cannot reach every smaller delta): inconclusive, with the evidence."""
     case.extra.update({"symmetric_solutions": count, "positive_definite_solutions": pd,
                        "enumeration_complete": complete, "casadi": cas})
     if case.verdict is not Verdict.HOLDS:
@@ -258,6 +260,15 @@ def _apply_extra_checks(case, count, pd, complete, cas, unique_below=None):
         case.verdict = Verdict.INCONCLUSIVE
         case.extra["reason"] = "uniqueness undecided: the Hamiltonian's eigenvalues are not " \
                                "separated in the working precision"
+    elif pd != 1 and unique_below is None and existential:
+        case.verdict = Verdict.INCONCLUSIVE
+        case.extra["reason"] = (
+            f"{pd} positive definite solutions at this delta and at every delta / 10^k, "
+            f"k = 1..{UNIQUENESS_SEARCH_DECADES}: no delta of the search makes Q_rho > 0 "
+            "unique, which a finite search cannot turn into a refutation of 'there exists "
+            "delta small enough'; the stabilizing solution (A - delta^-2 Q C'C Hurwitz) is "
+            "unique and is the one used")
+        case.extra["unique_below_delta"] = None
     elif pd != 1 and unique_below is None:
         case.verdict = Verdict.VIOLATED
         case.extra["reason"] = f"{pd} positive definite solutions, not one"
@@ -345,7 +356,7 @@ def _q_case(ws, spec):
     if done.extra["precision"] == "float64" and ws.model.n <= 8:
         cas = _casadi_check(a, G, q, sol.X, _delta_path(ws.model, spec.rho, delta, dmax))
     unique_below = _unique_below(ws.model, spec.rho, delta) if complete and pd > 1 else None
-    return _apply_extra_checks(done, count, pd, complete, cas, unique_below)
+    return _apply_extra_checks(done, count, pd, complete, cas, unique_below, existential=True)
 
 
 UNIQUENESS_SEARCH_DECADES = 8

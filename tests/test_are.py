@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from verify import claims, riccati, riccati_casadi, riccati_mp
-from verify.claims import Verdict
+from verify.claims import Case, Verdict
 from verify.graph import builtin_graph
 from verify.model import builtin_model
 from verify.workspace import Selection, Workspace, default_cases
@@ -69,15 +69,26 @@ def test_are_Q_two_positive_definite_solutions_then_unique_for_smaller_delta():
     assert roots == pytest.approx([1 - np.sqrt(3) / 2, 1 + np.sqrt(3) / 2], rel=1e-10)
 
 
-def test_are_Q_uniqueness_never_restored_is_violated(monkeypatch):
-    # Negative control of the machinery: if every delta had two positive definite solutions,
-    # the existential claim would fail.
+def test_are_Q_uniqueness_never_restored_is_inconclusive(monkeypatch):
+    # Negative control of the machinery: if no delta of the search made Q_rho > 0 unique, the
+    # existential claim ("there exists delta small enough") would not hold; a finite search
+    # cannot refute it either, so the verdict is inconclusive (never holds).
     from proofs import riccati as proof
 
     model = make_model([[-1.0]], [[1.0]], [[1.0]], [[0.5]])
     monkeypatch.setattr(proof, "_unique_below", lambda *args: None)
     result = claims.REGISTRY["are.Q"].check(workspace(model, [2.0], 1 / np.sqrt(3)))
-    assert result.verdict is Verdict.VIOLATED
+    assert result.verdict is Verdict.INCONCLUSIVE
+    assert "cannot turn into a refutation" in result.reason
+
+
+def test_are_P_two_positive_definite_solutions_would_be_violated():
+    # are.P is not existential: a second positive definite solution refutes "the unique P"
+    from proofs import riccati as proof
+
+    case = Case(None, None, None, 0.0, 1.0, Verdict.HOLDS, extra={"reason": "P > 0"})
+    out = proof._apply_extra_checks(case, 4, 2, True, None)
+    assert out.verdict is Verdict.VIOLATED
 
 
 def test_are_Q_mimo4_needs_a_much_smaller_delta():
