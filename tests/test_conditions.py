@@ -308,25 +308,25 @@ def test_unobservable_witness_identity_and_negative_control():
 
 
 def test_spanning_tree_witness_and_negative_control():
-    from proofs import necessity as nec
+    from proofs import necessity_limits as necl
 
     paper = builtin_model("paper")
     ws = workspace(paper)
     P = ws.P().X
-    mode = nec.marginal_mode(paper.A, ws.tol)
+    mode = necl.marginal_mode(paper.A, ws.tol)
     assert mode[0] == 0.0 and mode[2] and np.allclose(mode[1], [1, 0, 0])
-    for graph in (builtin_graph("nospan:5:1"), nec._two_components()):
-        null = nec.laplacian_null_vector(graph)
+    for graph in (builtin_graph("nospan:5:1"), necl._two_components()):
+        null = necl.laplacian_null_vector(graph)
         assert null["exact"] and null["exact_residual_zero"]
         assert np.allclose(graph.reduced_laplacian() @ null["vector"], 0, atol=1e-12)
-        w = nec.spanning_tree_witness(paper, graph, 4.0, P, mode)
+        w = necl.spanning_tree_witness(paper, graph, 4.0, P, mode)
         assert w["holds"] and w["not_certified"] and w["exact"]
     # A graph with a spanning tree has a nonsingular L-bar (Lemma LbarL): no witness.
     for name in ("paper-N3", "paper-N20", "ring:5"):
-        assert nec.laplacian_null_vector(builtin_graph(name)) is None
-        assert nec.spanning_tree_witness(paper, builtin_graph(name), 4.0, P, mode) is None
+        assert necl.laplacian_null_vector(builtin_graph(name)) is None
+        assert necl.spanning_tree_witness(paper, builtin_graph(name), 4.0, P, mode) is None
     # A Hurwitz A has no marginal mode.
-    assert nec.marginal_mode(-np.eye(2), ws.tol) is None
+    assert necl.marginal_mode(-np.eye(2), ws.tol) is None
 
 
 def test_closed_lhp_witness_unstable_for_small_epsilon(default_results):

@@ -17,6 +17,7 @@ from verify.model import AgentModel, builtin_model, load_model
 from verify.report import to_json
 from verify.workspace import Selection, Workspace, default_cases
 from proofs import necessity as nec
+from proofs import necessity_limits as necl
 
 DATA = Path(__file__).parent / "data" / "models"
 NEC_IDS = ("nec.stabilizable", "nec.detectable", "nec.spanning_tree", "nec.closed_lhp",
@@ -219,7 +220,7 @@ def test_a_stable_agent_is_not_certified_unstable_at_small_epsilon():
     from verify import riccati
 
     P = riccati.solve_P_checked(stable).X
-    case = nec._epsilon_case(stable, P, builtin_graph("paper-N3"), 1e-3, workspace(stable).tol,
+    case = necl._epsilon_case(stable, P, builtin_graph("paper-N3"), 1e-3, workspace(stable).tol,
                              True, shift=0.5)
     assert case.verdict is Verdict.INCONCLUSIVE and case.extra["status"] != "unstable"
 
@@ -227,7 +228,7 @@ def test_a_stable_agent_is_not_certified_unstable_at_small_epsilon():
 def test_a_minimum_phase_model_admits_deltas():
     control = AgentModel("double-integrator, C = [1, 1]", nec.DI_A, nec.DI_B, nec.C_MINPHASE,
                          nec.DI_B)
-    answers, _ = nec.decided_admissibility_table(control, (2.0,), nec.DELTA_GRID,
+    answers, _ = necl.decided_admissibility_table(control, (2.0,), nec.DELTA_GRID,
                                                  workspace(control).tol)
     assert "yes" in answers[2.0]
 

@@ -1,0 +1,550 @@
+"""The "only if" of part 1 of Theorems 1 and 2, the conditions witnessed through the graph and
+the limits of the loop: a directed spanning tree (an exact null vector of L-bar), eig(A) in the
+closed left half plane (L-bar -> 0), im E in im B (the H2 norm stops decaying) and minimum
+phase (no admissible Q_rho). The shared machinery, the witnesses by eigenvectors
+(stabilizable, detectable) and the module's conventions are in proofs.necessity.
+"""
+
+import numpy as np
+
+from proofs.necessity import (BUILT_IN, C_MINPHASE, C_NONMINPHASE, DI_A, DI_B, E_INSIDE, E_OUTSIDE,
+                              OWN, AgentModel, CLOSED_LHP_RHO, DELTA_GRID, EXACT_MAX_NODES, GENERAL,
+                              H2_RHOS, IDENTITY_MAX_NODES, IDENTITY_RHOS, LARGE_EPSILONS,
+                              LITERATURE, MINPHASE_RHOS, NOSPAN_GRAPHS, PLATEAU_RATIO,
+                              SMALL_EPSILONS, TWO_COMPONENTS, UNSTABLE_SHIFT, _constants,
+                              _first_tree_graph, _lam_text, _names, _nec_claim, _q_admissibility,
+                              _residual_tol, _result, witness_info)
+from verify import claims, conditions, norms, protocols, riccati, riccati_mp
+from verify.claims import Case, Rigor, Verdict
+from verify.errors import SolverError, VerifyError
+from verify.graph import Graph, builtin_graph
+from verify.lyapunov import hurwitz_certificate
+from verify.model import builtin_model
+from verify.tolerances import EPS
+
+
+# ------------------------------------------------------------------------- spanning tree
+
+
+def _exact_reduced_laplacian(graph):
+    """L-bar in exact rationals from the weights as stored (L_ii = sum_j a_ij exactly)."""
+    import sympy
+
+    N = graph.N
+    L = sympy.zeros(N, N)
+    for i, j, w in graph.edges():
+        a = sympy.Rational(w)
+        L[i - 1, j - 1] -= a
+        L[i - 1, i - 1] += a
+    return sympy.Matrix(N - 1, N - 1, lambda i, j: L[i, j] - L[N - 1, j])
+
+
+def laplacian_null_vector(graph):
+    """A null vector v of L-bar (L-bar v = 0), or None when L-bar is nonsingular.
+
+    Exact (rational nullspace of the exactly formed L-bar) up to EXACT_MAX_NODES nodes;
+    beyond, the right singular vector of the smallest singular value when that value is
+    within rounding (``conditions.RANK_FACTOR * N * eps * ||L-bar||``).
+
+    Returns
+    -------
+    dict or None
+        ``vector`` (float, max-norm 1), ``exact`` (bool), ``exact_vector`` (strings) and
+        ``exact_residual_zero`` (L-bar v = 0 checked in rationals).
+    """
+    if graph.N <= EXACT_MAX_NODES:
+        Lbar = _exact_reduced_laplacian(graph)
+        null = Lbar.nullspace()
+        if not null:
+            return None
+        v = null[0] / max(abs(x) for x in null[0])
+        return {"vector": np.array([float(x) for x in v]), "exact": True,
+                "exact_vector": [str(x) for x in v],
+                "exact_residual_zero": bool(all(x == 0 for x in Lbar * v))}
+    Lbar = graph.reduced_laplacian()
+    _, sv, Vh = np.linalg.svd(Lbar)
+    if sv[-1] > conditions.RANK_FACTOR * graph.N * EPS * max(sv[0], 1.0):
+        return None
+    v = Vh[-1] / np.max(np.abs(Vh[-1]))
+    return {"vector": v, "exact": False, "exact_vector": None, "exact_residual_zero": None}
+
+
+def marginal_mode(A, tol):
+    """An eigenpair (lam, a) of A with Re lam >= 0, for the spanning-tree witness.
+
+    The exact kernel of A (lam = 0, rational) when it is nonzero; else the rightmost
+    computed eigenpair if its real part is >= -band (closed_lhp's band); else None (A is
+    Hurwitz: then synchronization without a spanning tree is possible, and the necessity of
+    the spanning tree rests on the H2 part of the problem instead).
+
+    Returns
+    -------
+    (lam, a, exact) or None
+    """
+    A = np.asarray(A, float)
+    if A.shape[0] <= conditions.EXACT_MAX_ORDER:
+        kernel = conditions._exact_matrix(A).nullspace()
+        if kernel:
+            a = kernel[0] / max(abs(x) for x in kernel[0])
+            return 0.0, np.array([float(x) for x in a]), True
+    eigs, vecs = np.linalg.eig(A)
+    k = int(np.argmax(eigs.real))
+    if eigs[k].real < -conditions._eigen_band(A, tol):
+        return None
+    return complex(eigs[k]), vecs[:, k], False
+
+
+def spanning_tree_witness(model, graph, rho, P, mode):
+    """(v (x) a, 0) in Protocol 1's sync-error loop: residual, and its Hurwitz certificate.
+
+    With L-bar v = 0 and A a = lam a, the block structure gives A_red (v (x) a, 0) =
+    lam (v (x) a, 0): the first block is (I (x) A)(v (x) a) = lam v (x) a, the second
+    rho (L-bar v) (x) a = 0.
+
+    Returns
+    -------
+    dict or None
+        None when L-bar is nonsingular (the graph has a spanning tree: no witness).
+    """
+    null = laplacian_null_vector(graph)
+    if null is None:
+        return None
+    lam, a, exact_mode = mode
+    loop = protocols.protocol1(model.with_full_state(), graph, rho, P)
+    A_red = loop.sync_error.A
+    x = np.concatenate([np.kron(null["vector"], a), np.zeros(A_red.shape[0] // 2)])
+    residual = float(np.linalg.norm(A_red @ x - lam * x))
+    cert = hurwitz_certificate(A_red)
+    return {"graph": graph.name, "rho": rho, "eigenvalue": conditions._c(lam),
+            "a": [conditions._c(z) for z in a], "null_vector": null["vector"].tolist(),
+            "null_vector_exact": null["exact_vector"], "exact": bool(
+                null["exact"] and null["exact_residual_zero"] and exact_mode),
+            "residual": residual, "residual_tolerance": _residual_tol(A_red, x),
+            "holds": residual <= _residual_tol(A_red, x), "certificate": cert.summary(),
+            "not_certified": cert.status != "hurwitz"}
+
+
+def _two_components():
+    name, N, edges = TWO_COMPONENTS
+    return Graph.from_edges(N, edges, name=name)
+
+
+def _witness_agent(ws):
+    """The selection's model when it has a mode with Re >= 0 and a P; else the paper's."""
+    notes = []
+    for model, P_of in ((ws.model, ws.P), (builtin_model("paper"), None)):
+        mode = marginal_mode(model.A, ws.tol)
+        if mode is None:
+            notes.append(f"{model.name}: A is Hurwitz, so synchronization without a spanning "
+                         "tree is possible; the necessity of (c) then rests on the H2 part "
+                         "(two source components carry independent disturbances)")
+            continue
+        try:
+            P = P_of().X if P_of else riccati.solve_P_checked(model, ws.tol).X
+        except VerifyError as exc:
+            notes.append(f"{model.name}: no P ({exc})")
+            continue
+        return model, P, mode, notes
+    raise SolverError("no witness agent: " + "; ".join(notes))
+
+
+@claims.claim(
+    "nec.spanning_tree",
+    ref="Theorem 1 (mainthm2) 1 'only if' (c); Theorem 2 (mainthm4) 1 'only if' (d) "
+        "('It is well-known that state synchronization is impossible ... without a directed "
+        "spanning tree')",
+    statement="Without a directed spanning tree L-bar is singular, and with L-bar v = 0 and "
+              "A a = lambda a (Re lambda >= 0), (v (x) a, 0) is an eigenvector of Protocol 1's "
+              "sync-error loop with eigenvalue lambda: the components never converge."
+              f" Basis: {GENERAL}.")
+@_nec_claim("nec.spanning_tree")
+def nec_spanning_tree(ws):
+    model, P, mode, notes = _witness_agent(ws)
+    own_graphs = [g for g in ws.graphs if not g.has_spanning_tree()]
+    usable = [g for g in own_graphs if g.N <= IDENTITY_MAX_NODES]
+    if usable:
+        graphs, graph_source = usable, OWN
+        why = ("the selection's own graph(s) without a directed spanning tree: "
+               + "; ".join(conditions.spanning_tree(g).reason for g in usable))
+        if len(usable) < len(own_graphs):
+            notes.append(f"graphs with more than {IDENTITY_MAX_NODES} nodes skipped: "
+                         f"{_names(g for g in own_graphs if g not in usable)}")
+    else:
+        graphs = [builtin_graph(g) for g in NOSPAN_GRAPHS] + [_two_components()]
+        graph_source = BUILT_IN
+        why = ("built-in graphs without a spanning tree, since every graph of the selection "
+               "has one" if not own_graphs else
+               f"built-in graphs without a spanning tree, since the selection's own "
+               f"({_names(own_graphs)}) have more than {IDENTITY_MAX_NODES} nodes")
+    if model is not ws.model:
+        why += f"; the agent is {model.name}, since {notes[0] if notes else 'see notes'}"
+    cases, exact = [], True
+    for graph in graphs:
+        for rho in IDENTITY_RHOS:
+            w = spanning_tree_witness(model, graph, rho, P, mode)
+            ok = w is not None and w["holds"] and w["not_certified"]
+            exact &= bool(w and w["exact"])
+            cases.append(Case(graph.name, rho, None, None, None,
+                              Verdict.HOLDS if ok else Verdict.INCONCLUSIVE,
+                              extra={"witness": w, "reason": _tree_reason(w, graph)}))
+    witness = witness_info(
+        graph_source, [model], graphs, why,
+        model_kind="the selection's model" if model is ws.model else "the built-in agent",
+        graph_kind=("the selection's graph" if graph_source == OWN else "the built-in graph")
+        + ("s" if len(graphs) > 1 else ""))
+    witness["witness_model_source"] = OWN if model is ws.model else BUILT_IN
+    return _result(
+        "nec.spanning_tree", cases, Rigor.SYMBOLIC if exact else Rigor.NUMERICAL,
+        "general argument (any protocol of the form (protoco1)): a singular L-bar leaves the "
+        "mode lambda of A undamped along v (x) a; witnessed on "
+        f"{len(graphs)} graph(s) without a spanning tree with {model.name}'s mode lambda = "
+        f"{_lam_text(mode[0])} (L-bar v = 0 "
+        f"{'exactly in rationals' if exact else 'to rounding'}); "
+        "the Hurwitz certificate does not certify any of these loops", GENERAL, ws,
+        "null vector of L-bar (exact rationals), eigenvector of A, eigenvector identity of "
+        "Protocol 1's sync-error loop, Lyapunov certificate",
+        f"{len(graphs)} graph(s) x {len(IDENTITY_RHOS)} rho",
+        details={"notes": notes}, tolerance=_constants(), witness=witness)
+
+
+def _tree_reason(w, graph):
+    if w is None:
+        return f"{graph.name}: L-bar is nonsingular, no null vector"
+    if not w["holds"]:
+        return f"{graph.name}: residual {w['residual']:.1e} > {w['residual_tolerance']:.1e}"
+    if not w["not_certified"]:
+        return f"{graph.name}: the loop was certified Hurwitz ({w['certificate']['reason']})"
+    return (f"{graph.name}: eigenvector identity residual {w['residual']:.1e}; certificate "
+            f"{w['certificate']['status']}")
+
+
+# --------------------------------------------------------------------------- closed LHP
+
+
+def scaled_graph(graph, eps):
+    """The graph with every weight multiplied by eps (L-bar -> eps L-bar)."""
+    return Graph.from_edges(graph.N, [(i, j, eps * w) for i, j, w in graph.edges()],
+                            name=f"{graph.name}*{eps:g}")
+
+
+def shifted_witness(model, tol):
+    """A + sigma I with the rightmost eigenvalue moved to Re = UNSTABLE_SHIFT, and its P.
+
+    Returns
+    -------
+    (AgentModel, P) ; raises VerifyError when the shifted pair has no P.
+    """
+    sigma = UNSTABLE_SHIFT - float(np.max(np.linalg.eigvals(model.A).real))
+    shifted = AgentModel(f"{model.name}{sigma:+g}I", model.A + sigma * np.eye(model.n),
+                         model.B, model.C, model.E)
+    return shifted, riccati.solve_P_checked(shifted, tol).X
+
+
+def certificate_shift(model, P):
+    """A shift s > 0 for the small-epsilon certificates: the middle of the widest gap between
+    0 and the rightmost real part of eig(A) among the real parts of eig(A) and eig(A - F)
+    (F = rho B B'P), the eigenvalues of Protocol 1's loop at epsilon = 0.
+
+    The inertia of A_red - s I (an eigenvalue with Re > s certified) proves A_red unstable,
+    and stays decidable when A has other eigenvalues on the imaginary axis (an integrator
+    chain beside the unstable mode), which would leave A_red's own certificate undecided."""
+    F = CLOSED_LHP_RHO * model.B @ model.B.T @ P
+    reals = np.concatenate([np.linalg.eigvals(model.A).real,
+                            np.linalg.eigvals(model.A - F).real])
+    top = float(np.max(np.linalg.eigvals(model.A).real))
+    points = np.unique(np.clip(np.concatenate([[0.0, top], reals]), 0.0, top))
+    gaps = np.diff(points)
+    k = int(np.argmax(gaps))
+    return float((points[k] + points[k + 1]) / 2)
+
+
+def _epsilon_case(model, P, graph, eps, tol, expect_unstable, shift=0.0):
+    g = scaled_graph(graph, eps)
+    A_red = protocols.protocol1(model.with_full_state(), g, CLOSED_LHP_RHO, P).sync_error.A
+    used = shift if expect_unstable else 0.0
+    cert = hurwitz_certificate(A_red - used * np.eye(A_red.shape[0]), tol)
+    if expect_unstable:
+        verdict = Verdict.HOLDS if cert.status == "unstable" else Verdict.INCONCLUSIVE
+    else:
+        verdict = Verdict.HOLDS  # informational: large eps may or may not be stable
+    what = (f"A_red - {used:.3g} I (an eigenvalue with Re > {used:.3g} certified makes "
+            "A_red unstable)" if used else "A_red")
+    return Case(g.name, CLOSED_LHP_RHO, None, None, None, verdict, extra={
+        "epsilon": eps, "base_graph": graph.name, "status": cert.status,
+        "unstable_count": cert.unstable_count, "certified_matrix": what,
+        "certificate_shift": used,
+        "computed_spectral_abscissa": float(np.max(np.linalg.eigvals(A_red).real)),
+        "role": "small epsilon (must be unstable)" if expect_unstable
+        else "large epsilon (information)",
+        "reason": f"{graph.name}, eps = {eps:g}, certificate of {what}: {cert.reason}"})
+
+
+def _closed_lhp_agent(ws):
+    """(model, P, gain name, source, why, notes) of nec.closed_lhp: the selection's model
+    itself when it has an eigenvalue in the open right half plane (with its P of (arespecial),
+    or the identity gain when it has none: any gain, the argument is general); else A shifted
+    to Re = UNSTABLE_SHIFT (the selection's model's, or the paper's when that has no P)."""
+    own = conditions.closed_lhp(ws.model.A, ws.tol)
+    notes = []
+    if own.holds is False:
+        try:
+            return (ws.model, ws.P().X, "P of (arespecial)", OWN,
+                    f"since it fails (b): {own.reason}", notes, own)
+        except VerifyError as exc:
+            notes.append(f"{ws.model.name} has no P of (arespecial) ({exc}): the identity "
+                         "gain is used (the continuity argument holds for any gain)")
+            return (ws.model, np.eye(ws.model.n), "identity", OWN,
+                    f"since it fails (b): {own.reason}", notes, own)
+    since = ("since the selection's model satisfies (b)" if own.holds else
+             f"since (b) is undecidable for the selection's model ({own.reason})")
+    try:
+        model, P = shifted_witness(ws.model, ws.tol)
+        why = f"the selection's model '{ws.model.name}' shifted right, {since}"
+    except VerifyError as exc:
+        notes.append(f"{ws.model.name} shifted has no P ({exc}); using the paper's model")
+        model, P = shifted_witness(builtin_model("paper"), ws.tol)
+        why = (f"the paper's model shifted right, {since} (and '{ws.model.name}' shifted has "
+               "no P)")
+    return model, P, "P of (arespecial)", BUILT_IN, why, notes, own
+
+
+@claims.claim(
+    "nec.closed_lhp",
+    ref="Theorem 1 (mainthm2) 1 'only if' (b) ('By letting L-bar -> 0 ...'); Theorem 2 "
+        "(mainthm4) 1 'only if' (b) ('similar to Theorem 1')",
+    statement="With an eigenvalue of A in the open right half plane, the sync-error loop "
+              "cannot be stable for every graph: scaling the weights by epsilon -> 0, "
+              "Protocol 1's loop at rho = 1 is unstable."
+              f" Basis: {GENERAL}.")
+@_nec_claim("nec.closed_lhp")
+def nec_closed_lhp(ws):
+    model, P, gain, source, why, notes, own = _closed_lhp_agent(ws)
+    graphs, graph_note = _first_tree_graph(ws)
+    shift = certificate_shift(model, P)
+    small = [_epsilon_case(model, P, g, e, ws.tol, True, shift)
+             for g in graphs for e in SMALL_EPSILONS]
+    large = [_epsilon_case(model, P, g, e, ws.tol, False) for g in graphs for e in LARGE_EPSILONS]
+    counts = {f"{c.extra['base_graph']}*{c.extra['epsilon']:g}": c.extra["unstable_count"]
+              for c in small}
+    stable_large = [c.graph for c in large if c.extra["status"] == "hurwitz"]
+    rightmost = float(np.max(np.linalg.eigvals(model.A).real))
+    tail = (f"for {stable_large} the same loop is certified Hurwitz, so the failure is for "
+            "some graphs, as the necessity needs" if stable_large else
+            f"no large eps tried ({list(LARGE_EPSILONS)}) gives a certified Hurwitz loop "
+            "(information only)")
+    reason = (f"general argument by continuity of eigenvalues (any protocol of the form "
+              f"(protoco1)): with {model.name} (rightmost eigenvalue at Re = {rightmost:.6g}) "
+              f"and gain {gain}, Protocol 1's loop on each graph scaled by eps is "
+              f"certified unstable for eps in {list(SMALL_EPSILONS)} (an eigenvalue with "
+              f"Re > {shift:.3g}: inertia of A_red - {shift:.3g} I; counts {counts}); {tail}")
+    witness = witness_info(source, [model], graphs, why, graph_note)
+    return _result("nec.closed_lhp", small + large, Rigor.NUMERICAL, reason, GENERAL, ws,
+                   "inertia of a checked Lyapunov solution (verify.lyapunov)",
+                   f"{len(graphs)} graph(s) x ({len(SMALL_EPSILONS)} small + "
+                   f"{len(LARGE_EPSILONS)} large epsilons)",
+                   details={"witness_model_data": model.to_dict(), "gain": gain,
+                            "own_condition": own.to_dict(), "notes": notes},
+                   tolerance={"shift": UNSTABLE_SHIFT, "rho": CLOSED_LHP_RHO,
+                              "certificate_shift": shift}, witness=witness)
+
+
+# ------------------------------------------------------------------------ im E in im B
+
+
+def h2_sequence(model, graph, rhos, tol):
+    """||T_{w x-bar}||_H2 of Protocol 1 at each rho (None where it cannot be trusted)."""
+    P = riccati.solve_P_checked(model, tol).X
+    values = []
+    for rho in rhos:
+        red = protocols.protocol1(model.with_full_state(), graph, rho, P).sync_error
+        try:
+            values.append(float(norms.h2_norm(red.A, red.B, red.C, tol).value))
+        except VerifyError:
+            values.append(None)
+    return values
+
+
+def _ratio(values):
+    if len(values) < 2 or values[-1] is None or not values[-2]:
+        return None
+    return values[-1] / values[-2]
+
+
+@claims.claim(
+    "nec.imE_in_imB",
+    ref="Theorem 1 (mainthm2) 1 'only if' (d) ([saberi-lin-stoorvogel, Corollary 2.4]); "
+        "Theorem 2 (mainthm4) 1 'only if' (e) ([saberi-lin-stoorvogel, Theorem 2.3])",
+    statement="With im E not in im B, H2 almost synchronization fails: for the paper's "
+              "Protocol 1 the H2 norm of T_{w x-bar} does not go to 0 as rho grows."
+              f" Basis: {LITERATURE}.")
+@_nec_claim("nec.imE_in_imB")
+def nec_imE_in_imB(ws):
+    graphs, graph_note = _first_tree_graph(ws)
+    graph = graphs[0]
+    own = conditions.im_E_in_im_B(ws.model.B, ws.model.E, ws.tol)
+    notes, pair = [], None
+    if own.holds is False:
+        control = _projected_control(ws.model)
+        try:
+            h2w, h2c = (h2_sequence(m, graph, H2_RHOS, ws.tol) for m in (ws.model, control))
+            if None in h2w or None in h2c:
+                notes.append(f"{ws.model.name}: Protocol 1's loop on {graph.name} has no "
+                             f"trusted H2 norm at every rho ({_fmt_list(h2w)}): the built-in "
+                             "counterexample is used")
+            else:
+                pair = (ws.model, control, h2w, h2c, OWN,
+                        f"since it fails (d) of Theorem 1 / (e) of Theorem 2: {own.reason}; "
+                        f"control: the same agent with E replaced by {control.name}")
+        except VerifyError as exc:
+            notes.append(f"{ws.model.name}: no Protocol 1 witness ({exc}): the built-in "
+                         "counterexample is used")
+    if pair is None:
+        witness = AgentModel("double-integrator, E = e1", DI_A, DI_B, None, E_OUTSIDE)
+        control = AgentModel("double-integrator, E = e2", DI_A, DI_B, None, E_INSIDE)
+        h2w, h2c = (h2_sequence(m, graph, H2_RHOS, ws.tol) for m in (witness, control))
+        since = ("since the selection's model satisfies (d)/(e)" if own.holds else
+                 f"since (d)/(e) is undecidable for the selection's model ({own.reason})"
+                 if own.holds is None else
+                 f"since the selection's model '{ws.model.name}', which fails (d)/(e), gives "
+                 "no Protocol 1 witness (see notes)")
+        pair = (witness, control, h2w, h2c, BUILT_IN,
+                f"{since}; control: the same agent with E = e2 inside im B")
+    model, control, h2w, h2c, source, why = pair
+    cond = own if source == OWN else conditions.im_E_in_im_B(model.B, model.E, ws.tol)
+    rw, rc = _ratio(h2w), _ratio(h2c)
+    ok = (cond.holds is False and rw is not None and rw > PLATEAU_RATIO
+          and rc is not None and rc < PLATEAU_RATIO)
+    case = Case(graph.name, H2_RHOS[-1], None, PLATEAU_RATIO, rw,
+                Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
+                    "rhos": list(H2_RHOS), "h2_witness": h2w, "h2_control": h2c,
+                    "ratio_witness": rw, "ratio_control": rc, "condition": cond.to_dict(),
+                    "reason": f"h2 of {model.name}: {_fmt_list(h2w)}; of the control "
+                              f"{control.name}: {_fmt_list(h2c)}"})
+    reason = (f"witnessed for the paper's Protocol 1 only; the general claim rests on "
+              f"[saberi-lin-stoorvogel]: with E outside im B, ||T_w x-bar||_H2 = "
+              f"{_fmt_list(h2w)} at rho = {list(H2_RHOS)} (last ratio {rw:.3g} > "
+              f"{PLATEAU_RATIO}: it plateaus), while the control with E inside im B decays "
+              f"({_fmt_list(h2c)}, last ratio {rc:.3g})") if ok else ""
+    witness = witness_info(source, [model], [graph], why, graph_note)
+    return _result("nec.imE_in_imB", [case], Rigor.NUMERICAL, reason, LITERATURE, ws,
+                   "H2 norm from the Gramian of Protocol 1's sync-error realization "
+                   "(verify.norms.h2_norm)", f"{len(H2_RHOS)} rho values, 2 models",
+                   details={"witness_model_data": model.to_dict(),
+                            "control_model": control.to_dict(),
+                            "own_condition": own.to_dict(), "notes": notes},
+                   tolerance={"plateau_ratio": PLATEAU_RATIO}, witness=witness)
+
+
+def _projected_control(model):
+    """The control of a model with E outside im B: E replaced by its projection B B^+ E onto
+    im B (by B itself when that projection is zero)."""
+    E = model.B @ np.linalg.pinv(model.B) @ model.E
+    if not np.any(np.abs(E) > EPS * max(np.abs(model.E).max(), 1.0)):
+        return AgentModel(f"{model.name}, E = B", model.A, model.B, model.C, model.B)
+    return AgentModel(f"{model.name}, E = B B^+ E", model.A, model.B, model.C, E)
+
+
+def _high(precisions):
+    return sum(p != "float64" for p in precisions)
+
+
+def _fmt_list(values):
+    return "[" + ", ".join("n/a" if v is None else f"{v:.4g}" for v in values) + "]"
+
+
+# ------------------------------------------------------------------------ minimum phase
+
+
+def admissibility_table(model, rhos, deltas, tol):
+    """For each rho, the answers "yes" / "no" / "unknown" of (arespecial3) on the deltas."""
+    return {rho: [_q_admissibility(model, rho, d, tol) for d in deltas] for rho in rhos}
+
+
+def decided_admissibility_table(model, rhos, deltas, tol):
+    """:func:`admissibility_table`, with each float64 "unknown" decided again by mpmath at
+    ``riccati_mp.DEFAULT_DPS`` digits when the model is small enough (riccati_mp.MAX_ORDER).
+
+    Returns
+    -------
+    (answers, precisions)
+        Both dicts rho -> list over deltas; a precision is "float64" or "mpmath-<dps>".
+    """
+    answers = admissibility_table(model, rhos, deltas, tol)
+    precisions = {rho: ["float64"] * len(deltas) for rho in rhos}
+    if model.n > riccati_mp.MAX_ORDER:
+        return answers, precisions
+    for rho in rhos:
+        for k, d in enumerate(deltas):
+            if answers[rho][k] == "unknown":
+                answers[rho][k] = riccati_mp.admissibility_mp(model, rho, d)
+                precisions[rho][k] = f"mpmath-{riccati_mp.DEFAULT_DPS}"
+    return answers, precisions
+
+
+@claims.claim(
+    "nec.min_phase_left_invertible",
+    ref="Theorem 2 (mainthm4) 1 'only if' (c) ([saberi-lin-stoorvogel, Theorem 2.3])",
+    statement="With (A, E, C, 0) not minimum phase, the paper's Protocol 2 cannot be built: "
+              "(arespecial3) has no Q_rho > 0 for any delta at rho >= 1 (a zero at s = 1)."
+              f" Basis: {LITERATURE}.")
+@_nec_claim("nec.min_phase_left_invertible")
+def nec_min_phase(ws):
+    m = ws.model
+    own = conditions.min_phase_left_invertible(m.A, m.E, m.C, ws.tol)
+    control = AgentModel("double-integrator, C = [1, 1]", DI_A, DI_B, C_MINPHASE, DI_B)
+    if own.holds is False:
+        witness, source, cond = m, OWN, own
+        why = (f"since it fails (c) of Theorem 2: {own.reason}; control: the built-in "
+               f"'{control.name}' (zero at -1)")
+    else:
+        witness = AgentModel("double-integrator, C = [-1, 1]", DI_A, DI_B, C_NONMINPHASE,
+                             DI_B)
+        source = BUILT_IN
+        cond = conditions.min_phase_left_invertible(witness.A, witness.E, witness.C, ws.tol)
+        since = ("since the selection's model satisfies (c)" if own.holds else
+                 f"since (c) is undecidable for the selection's model ({own.reason})")
+        why = f"{since}; control: the built-in '{control.name}' (zero at -1)"
+    table, precisions = decided_admissibility_table(witness, MINPHASE_RHOS, DELTA_GRID,
+                                                    ws.tol)
+    control_table = admissibility_table(control, MINPHASE_RHOS, DELTA_GRID, ws.tol)
+    mp_count = sum(_high(p) for p in precisions.values())
+    total = len(MINPHASE_RHOS) * len(DELTA_GRID)
+    cases = []
+    for rho in MINPHASE_RHOS:
+        answers, ctrl = table[rho], control_table[rho]
+        ok = ("yes" not in answers and "no" in answers and "yes" in ctrl
+              and cond.holds is False)
+        cases.append(Case(None, rho, None, None, None,
+                          Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
+                              "deltas": list(DELTA_GRID), "answers": answers,
+                              "answer_precision": precisions[rho], "control_answers": ctrl,
+                              "reason": f"rho = {rho:g}: {witness.name} "
+                                        f"{answers.count('no')} no "
+                                        f"({_high(precisions[rho])} by mpmath), "
+                                        f"{answers.count('unknown')} unknown, "
+                                        f"{answers.count('yes')} yes; control (zero at -1) "
+                                        f"{ctrl.count('yes')} yes"}))
+    reason = (f"witnessed for the paper's Protocol 2 only; the general claim rests on "
+              f"[saberi-lin-stoorvogel]: {witness.name}"
+              f"{' fails (c) (above)' if source == OWN else ': ' + cond.reason}; on "
+              f"{len(DELTA_GRID)} deltas from {DELTA_GRID[0]:g} to {DELTA_GRID[-1]:g} and rho "
+              f"in {list(MINPHASE_RHOS)} no delta admits Q_rho > 0 (each delta decided 'no' "
+              f"in float64 or, where float64 cannot decide, by mpmath at "
+              f"{riccati_mp.DEFAULT_DPS} digits ({mp_count} of {total}); any still "
+              "undecidable is counted neither way), while the minimum-phase control (zero at "
+              "-1) has admissible deltas at every rho")
+    witness_d = witness_info(source, [witness], [], why,
+                             "(arespecial3) does not involve the graph")
+    return _result("nec.min_phase_left_invertible", cases, Rigor.NUMERICAL, reason,
+                   LITERATURE, ws, "post-checked Schur solution of (arespecial3) on a delta "
+                   "grid (verify.riccati.solve_Q)", f"{len(MINPHASE_RHOS)} rho x "
+                   f"{len(DELTA_GRID)} delta", details={
+                       "witness_model_data": witness.to_dict(),
+                       "control_model": control.to_dict(),
+                       "condition": cond.to_dict(), "own_condition": own.to_dict(),
+                       "note": "left invertibility is not witnessed separately by the "
+                               "built-in agent: a non-left-invertible witness (w > p) leaves "
+                               "(arespecial3) undecidable in float64 on most of the grid "
+                               "(mpmath decides those deltas for a selection's own model "
+                               "that is not left invertible)"},
+                   tolerance={"delta_grid": list(DELTA_GRID)}, witness=witness_d)
