@@ -201,3 +201,15 @@ def test_partial_norms_without_spanning_tree_table(capsys):
                      "--delta", "0.0004"])
     text = capsys.readouterr().out
     assert code == 0 and "not_applicable: graph nospan:5:1: no directed spanning tree" in text
+
+
+def test_a_users_rho_list_extended_by_the_search_is_marked(capsys):
+    """The user asked for rho = 2, 5, 10; the bound claim searches the ladder up to 1e6 (and
+    beyond where its tail needs it): the row is marked and the note under the table says so."""
+    code, text = run_cli("run", "--graph", "path:3", "--rho", "2,5,10",
+                         "--claims", "thm1.h2_T3_B", "--explain", "thm1.h2_T3_B")
+    assert code == 1                                   # the T3 bound fails at large rho
+    row = next(line for line in text.splitlines() if line.startswith("thm1.h2_T3_B"))
+    assert row.startswith("thm1.h2_T3_B*")
+    assert "searched beyond the selection's rho: up to rho = 1e+06" in text
+    assert "the rate argument" in text                 # --explain prints the coverage
