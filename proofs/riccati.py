@@ -416,8 +416,11 @@ def are_Q(ws):
                "casadi IPOPT + Newton (continuation along delta, then IPOPT at the case, the "
                "positive definite multistart root, Newton from the reference: the route used "
                "is recorded per case); all symmetric solutions from the Hamiltonian",
-        coverage=f"{len(cases)} (rho, delta) cases, rho from {min(c.rho for c in cases):g} to "
-                 f"{max(c.rho for c in cases):g}" if cases else "no case",
+        coverage=(f"{len(cases)} (rho, delta) cases, rho from {min(c.rho for c in cases):g} to "
+                  f"{max(c.rho for c in cases):g}; for other rho nothing here computes it: the "
+                  "existence of delta rests on (A, E, C, 0) minimum phase and left invertible "
+                  "(cond.min_phase_left_invertible) through the cited H2 almost disturbance "
+                  "decoupling results [saberi-lin-stoorvogel]") if cases else "no case",
         tol=ws.tol,
         holds_reason="every case has exactly one positive definite solution, definite beyond "
                      "its error bound, with A - delta^-2 Q C'C certified Hurwitz",

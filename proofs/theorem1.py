@@ -91,14 +91,17 @@ def sync_cases(ws, protocol="full"):
     ref="Theorem 1 (mainthm2), part 2; proof via (newsystem2), (newsystem22), (boundapl)",
     statement="Without disturbance, Protocol 1 achieves state synchronization (synch_org) for "
               "every graph with a directed spanning tree and every rho >= 1.",
-    uses=SYNC_USES)
+    uses=SYNC_USES + ("thm1.hurwitz_A_rhoBBP", "thm1.hurwitz_T2"))
 def thm1_sync(ws):
     cases = sync_cases(ws)
     return _result(
         ws, "thm1.sync", cases, Rigor.NUMERICAL,
         method="checked Lyapunov certificate A Y + Y A' = -I on the sync-error realization "
                "(x-bar, chi-bar); inertia theorem",
-        coverage=f"{len(ws.graphs)} graph(s) x {len(_grid(ws))} rho value(s) >= 1",
+        coverage=f"{len(ws.graphs)} graph(s) x {len(_grid(ws))} rho value(s) >= 1 by "
+                 "certificates; every rho >= 1 by the block-triangular argument: A - rho BB'P "
+                 "is Hurwitz for all rho >= 1/2 (thm1.hurwitz_A_rhoBBP, one certificate P) and "
+                 "I kron A - rho L-bar kron I for all rho > 0 (thm1.hurwitz_T2, graph-free)",
         holds_reason="every sync-error loop is certified Hurwitz (margin: the smallest "
                      "certified decay rate)",
         margin_kind="absolute", details={"graph_free": graph_free_argument(ws.model.A)})
@@ -242,7 +245,10 @@ def thm1_hurwitz_T2(ws):
     return _result(
         ws, "thm1.hurwitz_T2", cases, Rigor.NUMERICAL,
         method="checked Lyapunov certificate (not computed eigenvalues: L-bar may be defective)",
-        coverage=f"{len(ws.graphs)} graph(s) x {len(_grid(ws))} rho value(s)",
+        coverage=f"every rho > 0 by the graph-free argument (eigenvalues mu - rho lambda: Re "
+                 "mu <= 0 by cond.closed_lhp, Re lambda > 0 by lemma1.spectrum), exact; "
+                 f"checked by certificates on {len(ws.graphs)} graph(s) x {len(_grid(ws))} rho "
+                 "value(s)",
         holds_reason="certified Hurwitz on every case", margin_kind="absolute",
         details={"graph_free": graph_free_argument(ws.model.A)})
 

@@ -484,7 +484,10 @@ def thm2_sync(ws):
                "network block); (b) the checked certificate of the full sync-error "
                "realization where float64 decides; the change of coordinates T (an "
                "involution) checked by its residual and symbolically",
-        coverage=f"{len(ws.graphs)} graph(s) x {len(_specs(ws))} (rho, delta) case(s) with rho >= 1",
+        coverage=f"{len(ws.graphs)} graph(s) x {len(_specs(ws))} (rho, delta) case(s) with rho "
+                 ">= 1; beyond them the blocks A - rho BB'P (all rho >= 1/2) and I kron A - rho "
+                 "L-bar kron I (all rho > 0) by the shared arguments, and A_o Hurwitz by the "
+                 "stabilizing Q_rho, whose existence for every rho rests on are.Q",
         holds_reason="every case synchronizes: " + ", ".join(
             f"{k}: {v}" for k, v in decided.items()) + " case(s) decided by that",
         margin_kind="absolute", details=details)
@@ -726,7 +729,9 @@ def thm2_V0(ws):
                "factorization behind Young's inequality (network size, N <= 30); (3) the "
                "2-norms; a strictly feasible bounded real LMI (cvxpy + Clarabel, re-checked) "
                "as a cross-check",
-        coverage=f"{len(ws.graphs)} graph(s) x {len(_specs(ws))} (rho, delta) case(s) with rho >= 1",
+        coverage=f"{len(ws.graphs)} graph(s) x {len(_specs(ws))} (rho, delta) case(s) with rho "
+                 ">= 1; at any other rho step (1) is exact algebra given a solution Q_rho > 0 of "
+                 "(arespecial3) (are.Q), and (2), (3) are identities",
         holds_reason=reason, details=details)
 
 
