@@ -47,7 +47,8 @@ def _selection_flags(p):
     p.add_argument("--graph", action="append", help="built-in name, family or file "
                    "(repeatable; default: paper-N3 and paper-N20)")
     p.add_argument("--rho", help="comma-separated rho values (default: the paper's 4,6,10 "
-                   "and a sweep 1..1e4)")
+                   "and a sweep 1..1e4); claims 'for every rho >= 1' also search beyond "
+                   "(marked * in the table)")
     p.add_argument("--delta", help="a number or 'auto' (default: 0.0004 for the paper's rho, "
                    "auto otherwise)")
     p.add_argument("--claims", help="comma-separated globs on claim ids, e.g. 'thm1.*,cond.*'")
