@@ -29,9 +29,11 @@ from verify.tolerances import EPS
 # thm2.tweinf
 
 
-def tweinf_case(ws, graph, rho, spec, scale=1.0):
+def tweinf_case(ws, graph, rho, spec, scale=1.0, network=True):
     """||T_{w e-bar}||_Hinf against ||L-bar|| ||Pi|| / rho (``scale`` multiplies the right
-    side: a negative control)."""
+    side: a negative control). ``network``: also compute the norm at network size, the
+    second method (on the selection's cases; the search ladder relies on the exact
+    factorization alone, which those cases confirm)."""
     try:
         delta, how, _ = resolve(ws, rho, spec)
         g = observer_hinf(ws, rho, delta)
@@ -50,7 +52,7 @@ def tweinf_case(ws, graph, rho, spec, scale=1.0):
     case.extra["reason"] = (f"||T_we||_Hinf in [{lo:.6g}, {hi:.6g}] vs ||L-bar|| ||Pi|| / rho "
                             f"= {rhs:.6g} (ratio {hi / rhs:.3g}); rho ||G_o||_Hinf = "
                             f"{rho * g.upper:.4g}")
-    if graph.N - 1 <= NETWORK_SIZE_MAX_N:
+    if network and graph.N - 1 <= NETWORK_SIZE_MAX_N:
         try:
             net = ws.memo(("thm2.hinf_Twe", graph.key, rho, delta), lambda: hinf_scaled(
                 np.kron(np.eye(graph.N - 1), agent(ws, rho, delta)["Ao"]),
@@ -80,7 +82,7 @@ def _tweinf_ladder(ws, cases):
             continue
         for rho in SEARCH_RHO:
             if (graph.name, rho) not in have:
-                case = tweinf_case(ws, graph, rho, "auto")
+                case = tweinf_case(ws, graph, rho, "auto", network=False)
                 case.extra["origin"] = "search"
                 cases.append(case)
         groups[(graph.name, "e-bar")] = [c for c in cases if c.graph == graph.name
@@ -99,7 +101,8 @@ def thm2_tweinf(ws):
     groups = _tweinf_ladder(ws, cases)
     by_name = {g.name: g for g in ws.graphs}
     decisions = decide_tails(cases, groups, 1.0,
-                             lambda key, rho: tweinf_case(ws, by_name[key[0]], rho, "auto"))
+                             lambda key, rho: tweinf_case(ws, by_name[key[0]], rho, "auto",
+                                                          network=False))
     cases.extend(tail_verdict_cases(decisions))
     cases, failures = drop_search_failures(cases)
     both = [c for c in cases if "agrees_with_factorization" in c.extra.get("network_size", {})]
