@@ -22,6 +22,12 @@ Rank decisions use singular values against a tolerance relative to the size of t
 eigenvalue and zero decisions use a band that accounts for the sensitivity of a multiple
 eigenvalue.
 
+The exact arithmetic of the fallbacks (matrices as exact rationals, the uncontrollable part
+and the zero polynomial over Q, the Routh test :func:`hurwitz_exact`, and their size limits
+``EXACT_MAX_ORDER``, ``EXACT_MAX_MINORS``) is in :mod:`verify.conditions_exact`, and the
+computation of the invariant zeros from the system pencil (:func:`invariant_zeros`) in
+:mod:`verify.conditions_zeros`; every name listed in ``__all__`` is importable from here.
+
 References
 ----------
 .. [1] M. L. J. Hautus, "Controllability and observability conditions of linear autonomous
@@ -33,14 +39,14 @@ References
 """
 
 from dataclasses import dataclass, field
-from fractions import Fraction
-from itertools import combinations
-from math import comb
 
 import numpy as np
-import scipy.linalg as sla
 
 from verify import exact_spectrum
+from verify.conditions_exact import (EXACT_MAX_MINORS, EXACT_MAX_ORDER, _exact_matrix,
+                                     _exact_uncontrollable_poly, _exact_zero_poly, hurwitz_exact)
+from verify.conditions_zeros import (INFINITE_EIG_FACTOR, NORMAL_RANK_SAMPLES, NORMAL_RANK_SEED,
+                                     invariant_zeros)
 from verify.tolerances import DEFAULT, EPS
 
 __all__ = ["Condition", "closed_lhp", "spanning_tree", "stabilizable", "detectable",
@@ -49,6 +55,10 @@ __all__ = ["Condition", "closed_lhp", "spanning_tree", "stabilizable", "detectab
            "NORMAL_RANK_SEED", "EXACT_MAX_ORDER", "EXACT_MAX_MINORS", "EXACT_SPECTRUM_MAX_ORDER",
            "constants"]
 
+# Re-exported from verify.conditions_exact: proofs.necessity and proofs.necessity_limits
+# use it through this module.
+__all__ += ["_exact_matrix"]
+
 #: A matrix M has full rank when its smallest relevant singular value exceeds
 #: ``RANK_FACTOR * size * eps * scale`` (the backward error of an SVD is a small multiple of
 #: size * eps * ||M||; the factor leaves room for the rounding of forming M).
@@ -56,22 +66,8 @@ RANK_FACTOR = 100.0
 #: im E is in im B when ||B X - E|| <= RESIDUAL_FACTOR * size * eps * (||B|| ||X|| + ||E||):
 #: the rounding of a least-squares solve and of the product B X.
 RESIDUAL_FACTOR = 100.0
-#: A generalized eigenvalue alpha / beta counts as infinite when
-#: |beta| <= INFINITE_EIG_FACTOR * size * eps * hypot(|alpha|, |beta|).
-INFINITE_EIG_FACTOR = 100.0
-#: Number of random complex points at which the normal rank of the system matrix is sampled.
-NORMAL_RANK_SAMPLES = 3
-#: Seed of those points (fixed: a run is reproducible).
-NORMAL_RANK_SEED = 20261215
 #: Node lists recorded in a result are cut to this many entries (graphs can be huge).
 LIST_LIMIT = 20
-#: Exact fallback of the PBH tests and of the zero test only for systems with at most this
-#: many states plus columns (of B, of C' or of E); the cost of the exact Krylov bases and of
-#: the determinants of the symbolic system matrix grows quickly with the size.
-EXACT_MAX_ORDER = 10
-#: Exact fallback for a non-square system matrix only when it has at most this many
-#: maximal minors (their gcd is the zero polynomial).
-EXACT_MAX_MINORS = 64
 #: Exact eigenvalue location (characteristic polynomial over Q, factored, its roots located
 #: relative to the axis) of A only up to this order; beyond it an eigenvalue inside the band
 #: of the axis is undecidable. The exact characteristic polynomial of a float matrix of this
@@ -174,136 +170,6 @@ def _unit_columns(G, size):
     norms = np.linalg.norm(G, axis=0)
     safe = np.where(norms > 0, norms, 1.0)
     return G * np.where(norms > 0, size / safe, 1.0)
-
-
-# -------------------------------------------------------------------- exact arithmetic
-
-
-def _exact_matrix(M):
-    """M as a sympy matrix of exact rationals (every float is a binary rational)."""
-    import sympy
-
-    M = np.asarray(M, float)
-    return sympy.Matrix(M.shape[0], M.shape[1],
-                        [sympy.Rational(float(x)) for x in M.ravel()])
-
-
-def _fractions(poly):
-    """The coefficients of a sympy Poly (highest degree first) as Fractions."""
-    return [Fraction(int(c.p), int(c.q)) for c in poly.all_coeffs()]
-
-
-def hurwitz_exact(coeffs):
-    """Whether a real polynomial has all its roots in the open left half plane, exactly.
-
-    The Routh array in rational arithmetic: with a positive leading coefficient the
-    polynomial is Hurwitz iff every entry of the first column is positive; a zero entry
-    means a root on the imaginary axis or in the right half plane.
-
-    Parameters
-    ----------
-    coeffs : sequence of rationals
-        Highest degree first (int, Fraction or sympy Rational).
-
-    Returns
-    -------
-    bool
-        True for a constant (no roots).
-
-    References
-    ----------
-    E. J. Routh, "A Treatise on the Stability of a Given State of Motion", 1877.
-    """
-    c = [Fraction(x) if not hasattr(x, "q") else Fraction(int(x.p), int(x.q)) for x in coeffs]
-    while c and c[0] == 0:
-        c.pop(0)
-    if len(c) <= 1:
-        return True
-    if c[0] < 0:
-        c = [-x for x in c]
-    if any(x <= 0 for x in c):  # necessary: all coefficients positive
-        return False
-    prev, cur = c[0::2], c[1::2]
-    for _ in range(len(c) - 2):
-        if cur[0] <= 0:
-            return False
-        width = max(len(prev) - 1, 1)
-        nxt = [(cur[0] * _at(prev, i + 1) - prev[0] * _at(cur, i + 1)) / cur[0]
-               for i in range(width)]
-        prev, cur = cur, nxt
-    return cur[0] > 0
-
-
-def _at(row, i):
-    return row[i] if i < len(row) else Fraction(0)
-
-
-def _exact_uncontrollable_poly(A, B):
-    """The characteristic polynomial of the uncontrollable part of (A, B), exactly.
-
-    charpoly(A) divided by the characteristic polynomial of A restricted to the exact
-    controllable subspace im [B, AB, ..., A^(n-1) B] (a basis from the reduced row echelon
-    form of the Krylov matrix, the restriction R from A V = V R), in rational arithmetic
-    (python-flint).
-
-    Returns
-    -------
-    list of Fraction
-        Coefficients, highest degree first ([1] when (A, B) is controllable).
-    """
-    from flint import fmpq_mat
-
-    Ae, Be = exact_spectrum.rational_matrix(A), exact_spectrum.rational_matrix(B)
-    n, m = Ae.nrows(), Be.ncols()
-    blocks, power = [], Be
-    for _ in range(n):
-        blocks.append(power)
-        power = Ae * power
-    krylov_t = fmpq_mat([[blk[i, j] for i in range(n)] for blk in blocks for j in range(m)])
-    echelon, rank = krylov_t.rref()
-    full = Ae.charpoly()
-    if rank == 0:
-        return exact_spectrum._fractions_of(full)
-    V = fmpq_mat([[echelon[k, i] for k in range(rank)] for i in range(n)])  # n x rank
-    Vt = V.transpose()
-    restricted = (Vt * V).solve(Vt * Ae * V)
-    if Ae * V != V * restricted:  # cannot happen: the Krylov space is A-invariant
-        raise ArithmeticError("exact controllable subspace is not invariant under A")
-    quotient, remainder = divmod(full, restricted.charpoly())
-    if not remainder.is_zero():  # cannot happen: the restriction's polynomial divides it
-        raise ArithmeticError("exact controllable-subspace division left a remainder")
-    return exact_spectrum._fractions_of(quotient)
-
-
-def _exact_zero_poly(A, E, C):
-    """The invariant zero polynomial of (A, E, C, 0), exactly, or None when too large.
-
-    For a system matrix R(s) = [[A - sI, E], [C, 0]] of full column normal rank n + w, the
-    invariant zeros are the roots of the gcd of its maximal (n + w)-minors (the product of
-    the invariant factors of its Smith form).
-
-    Returns
-    -------
-    list of Fraction or None
-        Highest degree first; [] when the normal rank is deficient (every minor vanishes).
-    """
-    import sympy
-
-    n, w, p = A.shape[0], E.shape[1], C.shape[0]
-    if n + w > EXACT_MAX_ORDER or p < w or comb(n + p, n + w) > EXACT_MAX_MINORS:
-        return None
-    s = sympy.Symbol("s")
-    R = sympy.Matrix.vstack(
-        sympy.Matrix.hstack(_exact_matrix(A) - s * sympy.eye(n), _exact_matrix(E)),
-        sympy.Matrix.hstack(_exact_matrix(C), sympy.zeros(p, w)))
-    g = sympy.Poly(0, s)
-    for rows in combinations(range(n + p), n + w):
-        minor = sympy.Poly(R.extract(list(rows), list(range(n + w))).det(method="berkowitz"),
-                           s)
-        g = minor if g.is_zero else sympy.gcd(g, minor)
-    if g.is_zero:
-        return []
-    return _fractions(g)
 
 
 # ----------------------------------------------------------------------- (b) closed LHP
@@ -640,142 +506,6 @@ def detectable(A, C, tol=DEFAULT):
 
 
 # ------------------------------------------------- (c) of Theorem 2: zeros, left invertibility
-
-
-def _system_pencil(A, E, C):
-    """M - s N = [[A - sI, E], [C, 0]] as the pair (M, N)."""
-    n, w, p = A.shape[0], E.shape[1], C.shape[0]
-    M = np.block([[A, E], [C, np.zeros((p, w))]])
-    N = np.block([[np.eye(n), np.zeros((n, w))], [np.zeros((p, n + w))]])
-    return M, N
-
-
-def _reduce_pencil(M, N, rtol):
-    """Orthogonal reduction of a pencil M - sN keeping its nullity at every s.
-
-    Repeat: compress the rows of N (Q'N = [N1; 0]); the rows of Q'M below are a constant
-    block M2; compress its columns (M2 V = [0, M2'], M2' of full column rank); since M2'
-    has full column rank, a null vector of the pencil has no component along those columns,
-    so the nullity of M - sN equals that of (Q'M)[top] V1 - s (Q'N)[top] V1 with V1 the null
-    space of M2. Each step removes rows, until N has full row rank.
-
-    Returns
-    -------
-    kind : {"full", "deficient", "square"}
-        "full": full column rank at every s, no finite zeros; "deficient": column rank
-        deficient at every s (not left invertible); "square": a square pencil with N
-        nonsingular whose eigenvalues are the points of lost rank.
-    pencil : (M, N) or None
-    steps : list of (rows, cols, rank N, rank M2)
-    """
-    steps = []
-    while True:
-        r, c = M.shape
-        if c == 0:
-            return "full", None, steps
-        if r == 0:
-            return "deficient", None, steps
-        U, sv, _ = np.linalg.svd(N)
-        k = int(np.sum(sv > rtol))
-        M, N = U.T @ M, U.T @ N
-        if k == r:
-            return ("square", (M, N), steps) if c == r else ("deficient", None, steps)
-        _, svb, Vh = np.linalg.svd(M[k:])
-        t = int(np.sum(svb > rtol))
-        V1 = Vh[t:].conj().T
-        steps.append((r, c, k, t))
-        M, N = M[:k] @ V1, N[:k] @ V1
-
-
-def _finite_eigenvalues(M, N):
-    """Finite generalized eigenvalues of a square pencil, infinite ones filtered out."""
-    if M.shape[0] == 0:
-        return np.zeros(0, complex)
-    ab = sla.eig(M, N, right=False, homogeneous_eigvals=True)
-    alpha, beta = ab[0], ab[1]
-    size = M.shape[0]
-    finite = np.abs(beta) > INFINITE_EIG_FACTOR * size * EPS * np.hypot(np.abs(alpha),
-                                                                        np.abs(beta))
-    return alpha[finite] / beta[finite]
-
-
-def _normal_rank(M, N):
-    """The rank of M - sN at NORMAL_RANK_SAMPLES random complex s (its maximum)."""
-    rng = np.random.default_rng(NORMAL_RANK_SEED)
-    scale = max(np.linalg.norm(M, 2), 1.0)
-    ranks, points = [], []
-    for _ in range(NORMAL_RANK_SAMPLES):
-        s = scale * complex(rng.uniform(-1, 1), rng.uniform(-1, 1))
-        R = M - s * N
-        sv = np.linalg.svd(R, compute_uv=False)
-        ranks.append(int(np.sum(sv > _rank_tol(max(R.shape), np.linalg.norm(R, 2)))))
-        points.append(_c(s))
-    return max(ranks), ranks, points
-
-
-def invariant_zeros(A, E, C):
-    """Invariant zeros and left invertibility of (A, E, C, 0) from the system pencil.
-
-    The Rosenbrock system matrix R(s) = [[A - sI, E], [C, 0]] ((n + p) x (n + w)). Method:
-    the orthogonal reduction of :func:`_reduce_pencil` (the left-invertible half of
-    Emami-Naeini and Van Dooren's algorithm) turns it, for any p and w, into either a
-    pencil without finite zeros, a pencil of deficient column rank everywhere (not left
-    invertible), or a square pencil with nonsingular N whose generalized eigenvalues are
-    exactly the invariant zeros. This is an exact reduction (orthogonal transformations,
-    rank decisions by singular values with tolerance ``RANK_FACTOR * size * eps * scale``),
-    not a random compression of the outputs, which would add spurious zeros when p > w.
-    Independently, the normal rank is the rank of R(s) at a few random complex s, and for
-    p == w the zeros are also the finite generalized eigenvalues of the square pencil
-    itself; both are recorded as cross-checks. The data are first put in units where
-    ||A|| = 1 (s scaled by ||A||) and every column of E and row of C has norm 1, which
-    changes no rank of R(s). Limits: the rank decisions are relative to the norm of that
-    scaled pencil, so a badly balanced A (entries of very different sizes) can still hide a
-    rank; zeros of multiplicity k are accurate to about eps^(1/k).
-
-    Parameters
-    ----------
-    A : array_like, shape (n, n)
-    E : array_like, shape (n, w)
-    C : array_like, shape (p, n)
-
-    Returns
-    -------
-    dict
-        ``left_invertible`` (bool, from the reduction), ``normal_rank`` (from the samples),
-        ``zeros`` (ndarray, complex; empty unless left invertible), ``zero_residuals``
-        (smallest singular value of R(z) relative to ||R(z)||, for each zero), ``steps``,
-        ``scale``, ``rank_tolerance`` and, for p == w, ``square_pencil_zeros``.
-
-    References
-    ----------
-    Rosenbrock (1970); Emami-Naeini and Van Dooren (1982).
-    """
-    A, E, C = (np.asarray(X, float) for X in (A, E, C))
-    n, w, p = A.shape[0], E.shape[1], C.shape[0]
-    # Units: frequency scaled by ||A|| (zeros scale with it), unit columns of E and rows of
-    # C; none of these changes a rank of R(s), so the zeros are those of the data.
-    freq = float(np.linalg.norm(A, 2)) or 1.0
-    M, N = _system_pencil(A / freq, _unit_columns(E, 1.0), _unit_columns(C.T, 1.0).T)
-    scale = max(np.linalg.norm(M, 2), 1.0)
-    rtol = _rank_tol(n + max(p, w), scale)
-    kind, pencil, steps = _reduce_pencil(M, N, rtol)
-    zeros = _finite_eigenvalues(*pencil) if kind == "square" else np.zeros(0, complex)
-    rank, ranks, points = _normal_rank(M, N)
-    out = {"left_invertible": kind != "deficient", "reduction": kind,
-           "normal_rank": rank, "normal_rank_samples": ranks,
-           "sample_points": [[freq * x for x in pt] for pt in points],
-           "n_plus_w": n + w, "zeros": freq * zeros, "steps": steps, "scale": freq * scale,
-           "frequency_scale": freq, "rank_tolerance": rtol,
-           "zero_residuals": [_zero_residual(M, N, z) for z in zeros]}
-    if p == w:
-        out["square_pencil_zeros"] = freq * _finite_eigenvalues(M, N)
-    return out
-
-
-def _zero_residual(M, N, z):
-    R = M - z * N
-    sv = np.linalg.svd(R, compute_uv=False)
-    return float(sv[-1] / max(sv[0], EPS))
 
 
 def _zero_band(scale, size, count):

@@ -15,28 +15,37 @@ Graphs come from edge lists (:meth:`Graph.from_edges`), matrices
 (:meth:`Graph.from_dict`), networkx (:meth:`Graph.from_networkx`), the built-in names and
 families (:func:`builtin_graph`) and files (:func:`load_graph`). Every bad input raises
 :class:`~verify.errors.InputError` naming the field and what was expected.
+
+This module holds the :class:`Graph` class, the built-in graphs and :func:`load_graph`;
+the validation of numbers, edge lists and weight matrices is in
+:mod:`verify.graph_validation`, and the TOML/JSON/CSV readers are in :mod:`verify.graph_io`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
-import math
-import numbers
 import os
 import re
-import tomllib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from verify.errors import InputError
+from verify.graph_validation import (
+    MAX_NODES,
+    _WEIGHT,
+    _canonical,
+    _coo,
+    _edge_arrays,
+    _node_count,
+    _number,
+    _show,
+)
 
 __all__ = [
     "BUILTIN_GRAPH_NAMES",
@@ -47,8 +56,6 @@ __all__ = [
     "load_graph",
 ]
 
-#: Largest number of nodes accepted anywhere (keeps a typo from exhausting memory).
-MAX_NODES = 1_000_000
 #: Largest N accepted for ``complete:N`` (N (N - 1) edges).
 MAX_COMPLETE_NODES = 5000
 
@@ -70,264 +77,10 @@ _UNKNOWN_GRAPH = (
     "unknown graph {spec} (expected a built-in name paper-N3, paper-N20, a family path:N, "
     "ring:N, star:N, complete:N, random:N:SEED, nospan:N:SEED, or a file .toml/.json/.csv)"
 )
-_WEIGHT = "a weight that is a finite real number >= 0"
 _DICT_KEYS = ("name", "N", "edges", "adjacency")
 
 
-# ----------------------------------------------------------------------------- validation
-
-
-def _show(value, limit=60):
-    """Return a short one-line ``repr`` of ``value`` for error messages.
-
-    Parameters
-    ----------
-    value : object
-        Anything, including deeply nested or huge containers.
-    limit : int, optional
-        Longest text returned; longer representations are cut and end in ``...``.
-
-    Returns
-    -------
-    str
-    """
-    try:
-        text = repr(value)
-    except (RecursionError, ValueError, TypeError):
-        text = f"<{type(value).__name__}>"
-    text = " ".join(text.split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _number(value, field, expected, *, integer=False, lo=None, hi=None, got=None):
-    """Validate one number: the single check every numeric input goes through.
-
-    Parameters
-    ----------
-    value : object
-        The candidate. ``bool`` (Python or numpy) is never a number here. With ``integer``
-        only ``int`` and numpy integers pass (not ``2.0``); otherwise any finite real
-        (``int``, ``float``, numpy reals, ``fractions.Fraction``).
-    field : str
-        Field named in the error.
-    expected : str
-        What was expected, completing "expected ...".
-    integer : bool, optional
-        Require an integer.
-    lo, hi : float, optional
-        Inclusive bounds.
-    got : object, optional
-        What to show as "got" (default: ``value``), e.g. the whole edge entry.
-
-    Returns
-    -------
-    int or float
-        ``int`` when ``integer``, else ``float``.
-
-    Raises
-    ------
-    InputError
-        ``field: expected <expected>, got <got>``.
-    """
-    shown = value if got is None else got
-
-    def fail():
-        return InputError(field, f"expected {expected}, got {_show(shown)}")
-
-    if isinstance(value, (bool, np.bool_)):
-        raise fail()
-    if integer:
-        if not isinstance(value, (int, np.integer)):
-            raise fail()
-        number = int(value)
-    else:
-        if not isinstance(value, numbers.Real):
-            raise fail()
-        try:
-            number = float(value)
-        except (OverflowError, ValueError, TypeError):
-            raise fail() from None
-        if not math.isfinite(number):
-            raise fail()
-    if (lo is not None and number < lo) or (hi is not None and number > hi):
-        raise fail()
-    return number
-
-
-def _node_count(value, field="N"):
-    """Validate a node count: an integer in 2..MAX_NODES."""
-    return _number(value, field, f"an integer N in 2..{MAX_NODES}", integer=True, lo=2,
-                   hi=MAX_NODES)
-
-
-def _is_sequence(value):
-    """True for lists, tuples, numpy arrays and other sequences that are not text."""
-    if isinstance(value, np.ndarray):
-        return value.ndim >= 1
-    return isinstance(value, Sequence) and not isinstance(value, (str, bytes, bytearray))
-
-
-def _edge(entry, N, field):
-    """Validate one edge entry ``(i, j)`` or ``(i, j, w)``; return 0-based ``(i, j, w)``."""
-    form = f"[i, j] or [i, j, weight] with integer node ids in 1..{N}"
-    if not _is_sequence(entry) or len(entry) not in (2, 3):
-        raise InputError(field, f"expected {form}, got {_show(entry)}")
-    i, j = (_number(v, field, form, integer=True, lo=1, hi=N, got=entry) for v in entry[:2])
-    if i == j:
-        raise InputError(field, f"expected i != j (no self-loops), got {_show(entry)}")
-    weight = _number(entry[2], field, _WEIGHT, lo=0) if len(entry) == 3 else 1.0
-    return i - 1, j - 1, weight
-
-
-def _edge_arrays(N, edges, field_of):
-    """Validate an edge list; return 0-based row, column and weight arrays (zeros dropped).
-
-    Parameters
-    ----------
-    N : int
-        Number of nodes (already validated).
-    edges : iterable
-        Entries ``(i, j)`` or ``(i, j, weight)``, 1-based.
-    field_of : callable
-        ``field_of(k)`` names entry ``k`` (0-based position) in errors.
-
-    Returns
-    -------
-    rows, cols : numpy.ndarray of int
-    weights : numpy.ndarray of float
-
-    Raises
-    ------
-    InputError
-        On a malformed entry, a self-loop, or an edge (i, j) given twice.
-    """
-    if isinstance(edges, (str, bytes, bytearray, Mapping)) or not isinstance(edges, Iterable):
-        raise InputError("edges", "expected a list of [i, j] or [i, j, weight] entries, "
-                                  f"got {_show(edges)}")
-    seen = {}
-    rows, cols, weights = [], [], []
-    for k, entry in enumerate(edges):
-        i, j, w = _edge(entry, N, field_of(k))
-        if (i, j) in seen:
-            raise InputError(field_of(k), f"expected each edge (i, j) at most once, got "
-                             f"({i + 1}, {j + 1}) again (first at {field_of(seen[i, j])})")
-        seen[i, j] = k
-        if w > 0:
-            rows.append(i)
-            cols.append(j)
-            weights.append(w)
-    return np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64), np.array(weights)
-
-
-def _bad_entry(matrix, mask):
-    """Raise the InputError for the first ``True`` of ``mask`` (an entry of ``matrix``)."""
-    r, c = (int(x) for x in np.argwhere(mask)[0])
-    if r == c:
-        raise InputError("adjacency", f"expected a zero diagonal (a_ii = 0), got "
-                         f"{_show(matrix[r, c].item())} at row {r + 1}, column {c + 1}")
-    raise InputError("adjacency", f"expected entry (row {r + 1}, column {c + 1}) to be a "
-                     f"finite real number >= 0, got {_show(matrix[r, c].item())}")
-
-
-def _square(N_rows, N_cols):
-    """Check the shape of an adjacency matrix."""
-    if N_rows != N_cols or not 2 <= N_rows <= MAX_NODES:
-        raise InputError("adjacency", f"expected a square N x N matrix with N in "
-                         f"2..{MAX_NODES}, got shape {N_rows} x {N_cols}")
-
-
-def _rows_to_array(rows):
-    """Convert a list of rows of numbers to a float array, validating every entry."""
-    if not rows or not all(_is_sequence(row) for row in rows):
-        raise InputError("adjacency", "expected a square N x N matrix (a list of N rows of "
-                         f"N numbers), got {_show(rows)}")
-    for r, row in enumerate(rows):
-        if len(row) != len(rows):
-            raise InputError("adjacency", f"expected a square N x N matrix with N = "
-                             f"{len(rows)}, got {len(row)} entries in row {r + 1}")
-    _square(len(rows), len(rows))
-    out = np.empty((len(rows), len(rows)))
-    for r, row in enumerate(rows):
-        if set(map(type, row)) <= {int, float}:
-            try:
-                out[r] = np.array(row, dtype=float)
-                continue
-            except OverflowError:
-                pass
-        for c, value in enumerate(row):
-            out[r, c] = _number(value, "adjacency", f"entry (row {r + 1}, column {c + 1}) "
-                                "to be a finite real number >= 0", lo=0)
-    return out
-
-
-def _dense_weights(matrix):
-    """Validate a dense matrix (numpy array or nested rows); return a new csr_array."""
-    if isinstance(matrix, np.ndarray) and matrix.ndim != 2:
-        raise InputError("adjacency", f"expected a square N x N matrix, got an array of "
-                         f"shape {matrix.shape}")
-    if isinstance(matrix, np.ndarray) and matrix.dtype.kind in "iuf":
-        _square(*matrix.shape)
-        dense = np.asarray(matrix, dtype=float)
-    elif isinstance(matrix, np.ndarray) and matrix.dtype.kind != "O":
-        raise InputError("adjacency", "expected a matrix of finite real numbers >= 0, got "
-                         f"an array of dtype {matrix.dtype}")
-    elif _is_sequence(matrix):
-        dense = _rows_to_array(list(matrix))
-    else:
-        raise InputError("adjacency", f"expected a square N x N matrix, got {_show(matrix)}")
-    bad = ~np.isfinite(dense) | (dense < 0)
-    if bad.any():
-        _bad_entry(dense, bad)
-    if np.diagonal(dense).any():
-        _bad_entry(dense, np.diag(np.diagonal(dense) != 0))
-    return sp.csr_array(dense)
-
-
-def _sparse_weights(matrix):
-    """Validate a scipy sparse matrix; return a new canonical csr_array (float64)."""
-    if matrix.ndim != 2:
-        raise InputError("adjacency", f"expected a square N x N matrix, got shape "
-                         f"{matrix.shape}")
-    _square(*matrix.shape)
-    if matrix.dtype.kind not in "iuf":
-        raise InputError("adjacency", "expected a matrix of finite real numbers >= 0, got "
-                         f"a sparse matrix of dtype {matrix.dtype}")
-    csr = sp.csr_array(matrix, dtype=np.float64, copy=True)
-    csr.sum_duplicates()
-    bad = ~np.isfinite(csr.data) | (csr.data < 0)
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        r = int(np.searchsorted(csr.indptr, k, side="right")) - 1
-        raise InputError("adjacency", f"expected entry (row {r + 1}, column "
-                         f"{int(csr.indices[k]) + 1}) to be a finite real number >= 0, got "
-                         f"{float(csr.data[k])!r}")
-    diagonal = csr.diagonal()
-    if diagonal.any():
-        r = int(np.flatnonzero(diagonal)[0])
-        raise InputError("adjacency", f"expected a zero diagonal (a_ii = 0), got "
-                         f"{float(diagonal[r])!r} at row {r + 1}, column {r + 1}")
-    return csr
-
-
-def _canonical(weights):
-    """Return validated, canonical, read-only CSR weights from any matrix-like input."""
-    csr = _sparse_weights(weights) if sp.issparse(weights) else _dense_weights(weights)
-    csr.eliminate_zeros()
-    csr.sort_indices()
-    with np.errstate(over="ignore"):
-        row_sums = np.asarray(csr.sum(axis=1)).ravel()
-    if not np.isfinite(row_sums).all():
-        r = int(np.flatnonzero(~np.isfinite(row_sums))[0])
-        raise InputError("weights", f"expected weights whose row sums (the Laplacian "
-                         f"diagonal) are finite, got an overflow in row {r + 1}")
-    for array in (csr.data, csr.indices, csr.indptr):
-        array.flags.writeable = False
-    return csr
-
-
-def _coo(N, rows, cols, weights):
-    """Sparse N x N matrix from 0-based coordinates (no validation here)."""
-    return sp.coo_array((np.asarray(weights, dtype=float), (rows, cols)), shape=(N, N))
+# ----------------------------------------------------------------------------- messages
 
 
 def _format_nodes(nodes, limit=8):
@@ -980,141 +733,6 @@ def builtin_graph(spec):
 
 # ----------------------------------------------------------------------------- files
 
-_N_COMMENT = re.compile(r"#\s*N\s*[=:]\s*(.*?)\s*")
-_INT = re.compile(r"[+-]?[0-9]+")
-
-
-def _csv_int(text):
-    """Parse a CSV node id; None when it is not an integer."""
-    if not _INT.fullmatch(text):
-        return None
-    try:
-        return int(text)
-    except ValueError:
-        return None
-
-
-def _csv_float(text):
-    """Parse a CSV weight; None when it is not a number."""
-    try:
-        return float(text)
-    except ValueError:
-        return None
-
-
-#: A header field: a name such as i, j, weight, source, a_ij (optionally quoted).
-_HEADER_FIELD = re.compile(r"""(["']?)[A-Za-z_][A-Za-z0-9_ ]*\1""")
-#: Separators other than the comma that a CSV edge list is sometimes written with.
-_OTHER_SEPARATORS = ((";", "';'"), ("\t", "a tab"), ("|", "'|'"), (" ", "spaces"))
-
-
-def _csv_header(fields):
-    """True when the fields are clearly a header: 2 or 3 names, none of them a number."""
-    return len(fields) in (2, 3) and all(_HEADER_FIELD.fullmatch(f) and _csv_float(f) is None
-                                         for f in fields)
-
-
-def _csv_line(fields, where, line):
-    """Parse the fields of one CSV data line into ``(i, j)`` or ``(i, j, w)``."""
-    parsed = [_csv_int(f) for f in fields[:2]] + [_csv_float(f) for f in fields[2:]]
-    if len(fields) not in (2, 3) or None in parsed:
-        hint = ""
-        if len(fields) == 1:
-            hint = next((f" (the separator is ',', not {label})"
-                         for sep, label in _OTHER_SEPARATORS if sep in line.strip()), "")
-        raise InputError(where, "expected 'i,j[,weight]' (comma-separated, integer node ids "
-                         f"and a numeric weight), got {_show(line.strip())}{hint}")
-    return tuple(parsed)
-
-
-def _csv_count(match, where, N):
-    """Parse the value of a ``# N = ...`` comment."""
-    if N is not None:
-        raise InputError(where, "expected at most one '# N = ...' comment")
-    value = _csv_int(match.group(1))
-    if value is None:
-        raise InputError(where, f"expected '# N = <integer>', got {_show(match.group(0))}")
-    return _node_count(value, field=where)
-
-
-def _parse_csv(text, name):
-    """Parse a CSV edge list (see :func:`load_graph`) into a Graph."""
-    N, edges, lines, first = None, [], [], True
-    for lineno, raw in enumerate(text.splitlines(), 1):
-        line = raw.strip()
-        if line.startswith("#"):
-            match = _N_COMMENT.fullmatch(line)
-            if match:
-                N = _csv_count(match, f"line {lineno}", N)
-            continue
-        if not line:
-            continue
-        fields = [f.strip() for f in line.split(",")]
-        if first and _csv_header(fields):
-            first = False
-            continue
-        first = False
-        edges.append(_csv_line(fields, f"line {lineno}", line))
-        lines.append(lineno)
-    if N is None:
-        if not edges:
-            raise InputError("edges", "expected at least one line 'i,j[,weight]' or a "
-                             "'# N = ...' comment")
-        largest = max(max(e[:2]) for e in edges)
-        if largest < 2:
-            raise InputError("N", f"expected an integer >= 2, inferred {largest} from the "
-                             "largest node id (add a '# N = ...' comment)")
-        N = _node_count(largest)
-    rows, cols, weights = _edge_arrays(N, edges, lambda k: f"line {lines[k]}")
-    return Graph(name, _coo(N, rows, cols, weights))
-
-
-def _parse_mapping(text, suffix, name):
-    """Parse TOML or JSON text into a Graph via :meth:`Graph.from_dict`."""
-    try:
-        data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError("graph", f"malformed JSON at line {exc.lineno}, column "
-                         f"{exc.colno}: {exc.msg}") from None
-    except (ValueError, RecursionError) as exc:
-        kind = "TOML" if suffix == ".toml" else "JSON"
-        raise InputError("graph", f"malformed {kind}: {_show(str(exc), 200)}") from None
-    return Graph.from_dict(data, name=name)
-
-
-def _read_text(path, spec):
-    """Read a graph file as UTF-8 text; missing or unreadable files raise InputError."""
-    if not path.exists():
-        raise InputError("graph", f"no such file {spec!r}")
-    if not path.is_file():
-        raise InputError("graph", f"expected a graph file, got the directory {spec!r}")
-    try:
-        return path.read_bytes().decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"graph file {spec}", f"expected UTF-8 text, got an invalid byte at "
-                         f"offset {exc.start}") from None
-    except OSError as exc:
-        raise InputError("graph", f"cannot read {spec!r}: {exc.strerror}") from None
-
-
-def _load_file(spec):
-    """Load a graph file by its suffix; errors name the file."""
-    path = Path(spec)
-    suffix = path.suffix.lower()
-    if suffix not in GRAPH_FILE_SUFFIXES:
-        raise InputError("graph", f"unsupported graph file {str(spec)!r} (expected a "
-                         ".toml, .json or .csv file)")
-    text = _read_text(path, str(spec))
-    try:
-        if suffix == ".csv":
-            return _parse_csv(text, path.stem)
-        return _parse_mapping(text, suffix, path.stem)
-    except InputError as exc:
-        where = f"graph file {spec}"
-        if exc.field == "graph":
-            raise InputError(where, exc.expected) from None
-        raise InputError(f"{where}: {exc.field}", exc.expected) from None
-
 
 def load_graph(spec):
     """Load a graph from a file or a built-in name.
@@ -1150,6 +768,8 @@ def load_graph(spec):
         Field ``graph`` (missing file, unknown name), or ``graph file PATH[: FIELD]``
         naming the line (CSV) or entry (``edges[k]``, 0-based) at fault.
     """
+    from verify.graph_io import _load_file  # here, not above: graph_io imports Graph
+
     if isinstance(spec, os.PathLike):
         return _load_file(os.fspath(spec))
     if not isinstance(spec, str):

@@ -41,32 +41,43 @@ The lemma has two ingredients, checked here separately because they differ in co
    :func:`spectral_comparison` adds the floating-point view: computed eigenvalues of L and
    L-bar matched within a stated perturbation bound.
 
+This module holds the identity, the matrix-tree sweep and the exact per-graph check. The
+floating-point view (:func:`spectral_comparison`, :func:`eigenvalue_bound`, :func:`rounded`)
+is in :mod:`verify.laplacian_float`, and the on-disk cache of the sweeps
+(:func:`sweep_cached`, :func:`cache_dir`) in :mod:`verify.laplacian_cache`; their names are
+importable from here as well.
+
 References
 ----------
 .. [1] W. T. Tutte, "The dissection of equilateral triangles into equilateral triangles",
    Proc. Cambridge Philos. Soc. 44 (1948) 463-482 (the directed matrix-tree theorem).
 .. [2] S. Chaiken, "A combinatorial proof of the all minors matrix tree theorem",
    SIAM J. Algebraic Discrete Methods 3 (1982) 319-329.
-.. [3] F. L. Bauer, C. T. Fike, "Norms and exclusion theorems", Numer. Math. 2 (1960)
-   137-141.
-.. [4] R. Bhatia, L. Elsner, G. Krause, "Bounds for the variation of the roots of a
-   polynomial and the eigenvalues of a matrix", Linear Algebra Appl. 142 (1990) 195-209.
 """
 
 from __future__ import annotations
 
-import hashlib
 import itertools
-import json
-import math
-import os
 import random
 import time
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
-import numpy as np
-
+from verify.laplacian_cache import (
+    CACHE_ENV,
+    CACHE_SUBDIR,
+    DEFAULT_CACHE_ROOT,
+    cache_dir,
+    sweep_cached,
+    sweep_version,
+)
+from verify.laplacian_float import (
+    BEK_FACTOR,
+    EIGVEC_CONDITION_MAX,
+    SpectralCheck,
+    eigenvalue_bound,
+    rounded,
+    spectral_comparison,
+)
 from verify.tolerances import EPS
 
 __all__ = [
@@ -91,15 +102,14 @@ __all__ = [
     "sweep_cached",
 ]
 
+# Also importable from here: the names that moved to verify.laplacian_float and
+# verify.laplacian_cache, and EPS (proofs.lemma1 reads it from this module).
+__all__ += ["BEK_FACTOR", "DEFAULT_CACHE_ROOT", "EIGVEC_CONDITION_MAX", "EPS",
+            "eigenvalue_bound", "rounded", "sweep_version"]
+
 #: Name of the algorithm behind :func:`sweep_digraphs`; part of the cache key, together with
 #: a hash of the code it runs, so a changed algorithm never reads an old answer.
 SWEEP_ALGORITHM = "lemma1-matrix-tree-sweep/1"
-#: Environment variable naming the user's cache root (XDG base directory specification).
-CACHE_ENV = "XDG_CACHE_HOME"
-#: Subfolder of the cache root holding the toolkit's caches.
-CACHE_SUBDIR = "verify"
-#: Fallback cache root when ``$XDG_CACHE_HOME`` is unset.
-DEFAULT_CACHE_ROOT = Path("~") / ".cache"
 #: Primes for the determinant test: ``det(M) mod p != 0`` proves ``det(M) != 0`` for an
 #: integer M; three independent primes make a false "zero" (p | det) practically impossible.
 DET_PRIMES = (2**61 - 1, 2**31 - 1, 1_000_000_007)
@@ -110,10 +120,6 @@ EXACT_DENSE_MAX_N = 1000
 EXACT_DET_MAX_N = 200
 #: Largest recorded list of disagreeing graphs (bitmasks) per N in a sweep record.
 MAX_RECORDED_DISAGREEMENTS = 10
-#: A computed eigenvector matrix this well conditioned is used for the Bauer-Fike bound.
-EIGVEC_CONDITION_MAX = 1e8
-#: Bhatia-Elsner-Krause constant: d <= BEK_FACTOR * 2^(-1/n) (||A||+||B||)^(1-1/n) ||E||^(1/n).
-BEK_FACTOR = 4.0
 
 
 # ============================================================================ common helpers
@@ -587,120 +593,6 @@ def sweep_digraphs(N, sample=None, seed=0):
                      "seconds": time.perf_counter() - start}
 
 
-# ---------------------------------------------------------------------------- the cache
-
-
-def cache_dir():
-    """The toolkit's cache folder: ``$XDG_CACHE_HOME/verify`` or ``~/.cache/verify``.
-
-    Returns
-    -------
-    pathlib.Path
-    """
-    root = os.environ.get(CACHE_ENV) or str(DEFAULT_CACHE_ROOT.expanduser())
-    return Path(root) / CACHE_SUBDIR
-
-
-def sweep_version():
-    """The cache key: algorithm name, a hash of the code it runs, and the sympy version.
-
-    The hash covers this module and :mod:`verify.graph` (whose spanning-tree test is one of
-    the compared answers), so editing either invalidates the cache.
-
-    Returns
-    -------
-    str
-    """
-    import sympy
-
-    from verify import graph
-
-    digest = hashlib.sha256()
-    for module_file in (__file__, graph.__file__):
-        digest.update(Path(module_file).read_bytes())
-    return f"{SWEEP_ALGORITHM}+{digest.hexdigest()[:16]}+sympy-{sympy.__version__}"
-
-
-def _valid_record(record, N):
-    """Whether a cached record is a complete, self-consistent sweep of N nodes."""
-    if not isinstance(record, dict) or record.get("N") != N or record.get("complete") is not True:
-        return False
-    counts = [record.get(key) for key in _COUNT_KEYS]
-    if not all(isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in counts):
-        return False
-    if not isinstance(record.get("disagreements"), list):
-        return False
-    total = 1 << (N * (N - 1))
-    return record["graphs"] == total and record["with_tree"] + record["without_tree"] == total
-
-
-def _read_cache(path, version):
-    """The cached sweeps ``{str(N): record}``, or ``({}, reason)`` when unusable."""
-    if not path.exists():
-        return {}, "no cache file"
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        return {}, f"unreadable cache ignored ({type(exc).__name__})"
-    if not isinstance(data, dict) or not isinstance(data.get("sweeps"), dict):
-        return {}, "malformed cache ignored"
-    if data.get("version") != version:
-        return {}, "cache of another version ignored"
-    return data["sweeps"], None
-
-
-def _write_cache(path, version, sweeps):
-    """Write the cache atomically (temporary file + rename); return an error text or None."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps({"version": version, "sweeps": sweeps}, indent=1),
-                       encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError as exc:
-        return f"cache not written: {exc.strerror or exc}"
-    return None
-
-
-def sweep_cached(max_n, directory=None):
-    """Complete sweeps for N = 2..max_n, read from the cache when a valid record is there.
-
-    Parameters
-    ----------
-    max_n : int
-        Largest N (4 in the default run: 4,164 digraphs in all).
-    directory : path-like, optional
-        Cache folder (default :func:`cache_dir`).
-
-    Returns
-    -------
-    records : list of dict
-        One :func:`sweep_digraphs` record per N.
-    info : dict
-        ``path``, ``version``, ``hit`` (``{N: bool}``), ``note`` (why something was
-        recomputed or not written), ``seconds``.
-    """
-    start = time.perf_counter()
-    version = sweep_version()
-    path = Path(directory if directory is not None else cache_dir())
-    path = path / f"lemma1-sweep-{hashlib.sha256(version.encode()).hexdigest()[:16]}.json"
-    sweeps, note = _read_cache(path, version)
-    records, hits, changed = [], {}, False
-    for N in range(2, max_n + 1):
-        record = sweeps.get(str(N))
-        hits[N] = _valid_record(record, N)
-        if not hits[N]:
-            if record is not None:
-                note = f"invalid cached record for N={N} ignored"
-            record, changed = sweep_digraphs(N), True
-            sweeps[str(N)] = record
-        records.append(record)
-    if changed:
-        note = _write_cache(path, version, sweeps) or note
-    return records, {"path": str(path), "version": version, "hit": hits, "note": note,
-                     "seconds": time.perf_counter() - start}
-
-
 # ============================================================================ 3. exact, per graph
 
 
@@ -870,145 +762,3 @@ def exact_similarity(graph, reducer=paper_reduction, dense_max_n=EXACT_DENSE_MAX
     return SimilarityCheck(graph.name, N, "dense fmpz_mat" if dense else "blockwise",
                            failure is None, failure, det_nonzero, det_proof, scale,
                            time.perf_counter() - start, candidate)
-
-
-# ============================================================================ 3b. floating point
-
-
-@dataclass
-class SpectralCheck:
-    """Computed eig(L) against computed eig(L-bar) plus {0}, with a perturbation bound.
-
-    Attributes
-    ----------
-    mismatch : float
-        Largest |difference| of the matched pairs (linear_sum_assignment on |difference|):
-        an upper bound on the optimal matching distance.
-    bound : float
-        ``bound_L + bound_Lbar``: how far each computed spectrum may lie from the exact one.
-    bound_kind : dict
-        ``{"L": "bauer-fike"|"bhatia-elsner-krause", "Lbar": ...}``.
-    condition : dict
-        Condition numbers of the computed eigenvector matrices.
-    backward_error : dict
-        The absolute backward error ``||E||`` assumed for each eigensolve.
-    smallest_lbar_eig : float
-        min |eig(L-bar)| (far from 0 when a spanning tree exists).
-    seconds : float
-    """
-
-    mismatch: float
-    bound: float
-    bound_L: float
-    bound_Lbar: float
-    bound_kind: dict
-    condition: dict
-    backward_error: dict
-    smallest_lbar_eig: float
-    seconds: float = 0.0
-
-    @property
-    def within(self):
-        """bool: the computed spectra agree within the bound."""
-        return self.mismatch <= self.bound
-
-    def to_dict(self):
-        return asdict(self) | {"within": self.within}
-
-
-def eigenvalue_bound(A, values, vectors, factor):
-    """How far the computed eigenvalues of A may be from the exact ones (matching distance).
-
-    The computed eigenvalues are the exact ones of ``A + E`` with
-    ``||E||_2 <= e = (factor n + 1) eps ||A||_F`` (backward stability of the QR algorithm,
-    ``factor n eps`` a generous multiple, plus one rounding of each entry of A). Two bounds:
-
-    * Bauer-Fike [3]_: every eigenvalue of ``A + tE`` (0 <= t <= 1) lies within
-      ``r = kappa(V) e`` of an eigenvalue of A; by continuity in t each connected union of
-      such discs holds as many eigenvalues of A as of A + E, so the matching distance is at
-      most ``(2n - 1) r``. ``kappa(V)`` is taken from the *computed* eigenvectors, a
-      first-order estimate of the exact one; used only when it is below
-      :data:`EIGVEC_CONDITION_MAX`.
-    * Bhatia-Elsner-Krause [4]_, valid for every A (defective too, where eigenvalues scatter
-      like ``e^(1/k)``, k the largest Jordan block; the worst case k = n is taken):
-      ``d <= 4 2^(-1/n) (||A|| + ||A + E||)^(1 - 1/n) e^(1/n)``.
-
-    ``||A||_2`` is replaced by the larger ``||A||_F`` (both bounds grow with it). LAPACK
-    balances A first (a diagonal similarity, same eigenvalues); the backward error is then
-    relative to the balanced matrix, which this model does not track: the bound is the
-    standard first-order one, a cross-check beside the exact proof, not a certificate.
-
-    Parameters
-    ----------
-    A : numpy.ndarray
-        The matrix as stored (the correctly rounded exact matrix).
-    values, vectors : numpy.ndarray
-        Its computed eigenvalues and (unit) eigenvectors.
-    factor : float
-        The backward-error multiple (``Tolerances.definiteness_factor``).
-
-    Returns
-    -------
-    bound : float
-    kind : str
-    kappa : float
-    error : float
-        The assumed ``||E||_2``.
-    """
-    n = A.shape[0]
-    norm = float(np.linalg.norm(A, "fro"))
-    error = (factor * n + 1) * EPS * norm
-    with np.errstate(all="ignore"):
-        kappa = float(np.linalg.cond(vectors)) if n > 1 else 1.0
-    bek = BEK_FACTOR * 2.0 ** (-1.0 / n) * (2 * norm + error) ** (1 - 1.0 / n) \
-        * error ** (1.0 / n)
-    if math.isfinite(kappa) and kappa <= EIGVEC_CONDITION_MAX:
-        bauer_fike = (2 * n - 1) * kappa * error
-        if bauer_fike <= bek:
-            return bauer_fike, "bauer-fike", kappa, error
-    return bek, "bhatia-elsner-krause", kappa, error
-
-
-def spectral_comparison(L, Lbar, factor):
-    """Compare computed eig(L) with computed eig(L-bar) plus {0} within a stated bound.
-
-    Parameters
-    ----------
-    L : numpy.ndarray
-        N x N, the correctly rounded exact Laplacian.
-    Lbar : numpy.ndarray
-        (N-1) x (N-1), the candidate L-bar, correctly rounded.
-    factor : float
-        Backward-error multiple (see :func:`eigenvalue_bound`).
-
-    Returns
-    -------
-    SpectralCheck
-        If exactly ``spec(L) = spec(Lbar) + {0}``, then ``mismatch <= bound`` (the optimal
-        matching distance is a metric: the two computed spectra are within
-        ``bound_L + bound_Lbar`` of each other).
-    """
-    from scipy.optimize import linear_sum_assignment
-
-    start = time.perf_counter()
-    vals_L, vecs_L = np.linalg.eig(L)
-    vals_B, vecs_B = np.linalg.eig(Lbar)
-    b_L, kind_L, kappa_L, e_L = eigenvalue_bound(L, vals_L, vecs_L, factor)
-    b_B, kind_B, kappa_B, e_B = eigenvalue_bound(Lbar, vals_B, vecs_B, factor)
-    target = np.append(vals_B, 0.0)
-    cost = np.abs(vals_L[:, None] - target[None, :])
-    rows, cols = linear_sum_assignment(cost)
-    return SpectralCheck(
-        mismatch=float(cost[rows, cols].max()), bound=b_L + b_B, bound_L=b_L, bound_Lbar=b_B,
-        bound_kind={"L": kind_L, "Lbar": kind_B}, condition={"L": kappa_L, "Lbar": kappa_B},
-        backward_error={"L": e_L, "Lbar": e_B},
-        smallest_lbar_eig=float(np.abs(vals_B).min()), seconds=time.perf_counter() - start)
-
-
-def rounded(rows, scale, n_cols):
-    """Integer sparse rows divided by ``scale``, each entry correctly rounded to float64."""
-    out = np.zeros((len(rows), n_cols))
-    for i, row in enumerate(rows):
-        for j, v in row.items():
-            out[i, j] = v / scale  # int / int is correctly rounded in Python
-    return out
