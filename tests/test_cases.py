@@ -1,11 +1,15 @@
 """The case builders and tail wiring the theorem modules share (proofs.cases): each branch of
 every decision, without numerics."""
 
+import numpy as np
 import pytest
 
 from proofs import cases as pc
 from verify import tail
 from verify.claims import Case, Verdict
+from verify.graph import builtin_graph
+from verify.model import builtin_model
+from verify.tolerances import DEFAULT, Tolerances
 
 H, V, I, NA = Verdict.HOLDS, Verdict.VIOLATED, Verdict.INCONCLUSIVE, Verdict.NOT_APPLICABLE
 
@@ -140,3 +144,229 @@ def test_decide_tails_seeks_one_witness_only_once_the_claim_is_violated():
     calls.clear()
     pc.decide_tails(list(group), {("g", "x"): list(group)}, 1.0, case_at)
     assert len(calls) == len(tail.WITNESS_FACTORS)
+
+
+# ------------------------------------------------------------------ hypotheses and grid
+
+
+class _Model:
+    def __init__(self, A, B, E):
+        self.A, self.B, self.E = np.asarray(A, float), np.asarray(B, float), np.asarray(E, float)
+
+
+class _HypWS:
+    def __init__(self, model, tol=DEFAULT):
+        self.model, self.tol = model, tol
+
+
+def test_hypotheses_per_graph_and_model():
+    good = _HypWS(builtin_model("paper"))
+    assert pc.hypotheses(good, builtin_graph("path:3")) == []
+    assert pc.hypotheses(good, builtin_graph("path:3"), disturbance=True) == []
+    nospan = builtin_graph("nospan:3:0")
+    failing = pc.hypotheses(good, nospan)
+    assert [c.name for c in failing] == ["spanning_tree"] and failing[0].holds is False
+    # E outside im B fails only when the disturbance matters
+    outside = _HypWS(_Model([[-1.0, 0.0], [0.0, -1.0]], [[1.0], [0.0]], [[0.0], [1.0]]))
+    assert pc.hypotheses(outside, builtin_graph("path:3")) == []
+    failing = pc.hypotheses(outside, builtin_graph("path:3"), disturbance=True)
+    assert [c.name for c in failing] == ["im_E_in_im_B"]
+    unstable = _HypWS(_Model([[1.0]], [[1.0]], [[1.0]]))
+    failing = pc.hypotheses(unstable, nospan, disturbance=True)
+    assert [c.name for c in failing] == ["spanning_tree", "closed_lhp"]
+
+
+def test_hypotheses_use_the_workspace_tolerances():
+    # n = 41 > EXACT_SPECTRUM_MAX_ORDER: an eigenvalue 0.6 is outside the default band (0.51)
+    # but inside a wide one (0.8), where the answer is undecided (None), not failing
+    A = np.zeros((41, 41))
+    A[0, 0] = 0.6
+    model = _Model(A, np.eye(41)[:, :1], np.eye(41)[:, :1])
+    g = builtin_graph("path:3")
+    assert [c.name for c in pc.hypotheses(_HypWS(model), g)] == ["closed_lhp"]
+    assert pc.hypotheses(_HypWS(model, Tolerances(definiteness_factor=1e10)), g) == []
+
+
+class _Graph:
+    name = "G"
+
+
+class _Failing:
+    def __init__(self, reason):
+        self.reason = reason
+
+
+def test_grid_and_not_applicable_case():
+    ws = _WS([0.5, 1.0, 4.0, 4.0])
+    assert pc.grid(ws) == [1.0, 4.0]
+    assert pc.grid(ws, (10.0, 4.0)) == [1.0, 4.0, 10.0]
+    assert pc.grid(_WS([0.5]), (2.0,)) == [2.0]
+    c = pc.not_applicable_case(_Graph(), 4.0, [_Failing("no tree"), _Failing("other")])
+    assert c == Case("G", 4.0, None, None, None, NA, extra={"reason": "hypothesis fails: no tree"})
+
+
+def test_result_summarizes_under_the_registered_claim(monkeypatch):
+    from verify import claims
+    from verify.claims import Claim, Rigor
+    cl = Claim("x.bound", "ref", "s", (), None)
+    monkeypatch.setattr(claims, "REGISTRY", {"x.bound": cl})
+
+    class WS:
+        tol = DEFAULT
+    cases = [Case("g", 1.0, None, 1.0, 2.0, H), Case("g", 2.0, None, 10.0, 15.0, H)]
+    r = pc.result(WS(), "x.bound", cases, Rigor.CERTIFIED, "meth", "cov", "holds because")
+    assert r.claim is cl and r.verdict is H and r.rigor is Rigor.CERTIFIED
+    assert (r.method, r.coverage, r.reason, r.margin_kind) == ("meth", "cov", "holds because",
+                                                               "relative")
+    assert r.margin == pytest.approx(1 / 3) and r.cases is cases and r.details == {}
+    assert r.tolerance == DEFAULT.as_dict()
+    r = pc.result(WS(), "x.bound", cases, Rigor.CERTIFIED, "meth", "cov", "ok",
+                  margin_kind="absolute", details={"k": 1})
+    assert r.margin_kind == "absolute" and r.margin == 1.0 and r.details == {"k": 1}
+
+
+# ------------------------------------------------------------------- bound_case edges
+
+
+@pytest.mark.parametrize("lhs, rhs, err, verdict", [
+    ((1.0, 1.0, 1.5), 2.0, 0.5, I),        # upper == rhs - error: not below
+    ((1.0, 1.0, 1.4375), 2.0, 0.5, H),
+    ((3.0, 2.5, 3.0), 2.0, 0.5, I),        # lower == rhs + error: not above
+    ((3.0, 2.5625, 3.0), 2.0, 0.5, V)])
+def test_bound_case_edges(lhs, rhs, err, verdict):
+    c = pc.bound_case("g", 4.0, lhs, rhs, err)
+    assert c.verdict is verdict and (c.graph, c.rho, c.rhs) == ("g", 4.0, rhs)
+    assert c.extra == {}
+
+
+def test_bound_case_default_error_is_zero():
+    c = pc.bound_case("g", 4.0, (1.0, 0.9, 1.5), 2.0)
+    assert c.verdict is H and c.rhs_enclosure == [2.0, 2.0]
+    assert pc.bound_case("g", 4.0, (2.0, 2.0, 2.0), 2.0).verdict is I
+
+
+def test_worst_ratio_is_by_ratio_not_product():
+    cs = [Case("a", 1.0, None, 1.0, 0.5, V), Case("b", 2.0, None, 3.0, 2.0, V),
+          Case("c", 3.0, None, 1.0, 0.0, H)]
+    assert pc.worst_ratio(cs) == {"graph": "a", "rho": 1.0, "ratio": 2.0, "lhs": 1.0, "rhs": 0.5}
+
+
+# ------------------------------------------------------------------- final_bound_cases
+
+
+class _Cert:
+    def __init__(self, Y, residual):
+        self.Y, self.residual = Y, residual
+
+
+class _H2:
+    """What final_bound_cases reads of an H2 result (N = 3, n = 1)."""
+
+    def __init__(self, value, lower, upper):
+        self.value, self.lower, self.upper = value, lower, upper
+        # pairs: (1, 2) -> 1 + 9 - 1.8 = 8.2, (1, 3) -> 1, (2, 3) -> 9 (the largest)
+        self.gramian = np.array([[1.0, 0.9], [0.9, 9.0]])
+        self.residual = 0.01
+        self.certificate = _Cert(np.eye(2), 0.5)          # scale 0.01 / (1 - 0.5) = 0.02
+
+
+def test_final_bound_cases_both_outputs():
+    g = builtin_graph("path:3")
+    h2 = _H2(3.5, 3.4, 3.6)
+    case, pair = pc.final_bound_cases(g, 4.0, h2, 1, 4.0, 3.55, "M", 16.0,
+                                      extra={"origin": "selection"})
+    err = pc.FINAL_BOUND_REL_ERROR * 4.0
+    assert (case.graph, case.rho, case.lhs, case.rhs) == ("path:3", 4.0, 3.5, 4.0)
+    assert case.lhs_enclosure == [3.4, 3.6] and case.rhs_enclosure == [4.0 - err, 4.0 + err]
+    assert case.verdict is H
+    assert case.extra == {
+        "origin": "selection", "output": "x-bar (stacked, node N as reference)", "M": 16.0,
+        "corrected_bound": 3.55, "corrected_holds": False, "ratio": 3.5 / 4.0,
+        "reason": "x-bar (stacked, node N as reference): H2 3.5 vs M/rho 4 (ratio 0.875)"}
+    lo, hi = np.sqrt(9.0 - 0.02), np.sqrt(9.0 + 0.02)
+    assert (pair.graph, pair.rho, pair.lhs, pair.rhs) == ("path:3", 4.0, 3.0, 4.0)
+    assert pair.lhs_enclosure == [pytest.approx(lo), pytest.approx(hi)]
+    assert pair.rhs_enclosure == [4.0 - err, 4.0 + err] and pair.verdict is H
+    assert pair.extra == {
+        "origin": "selection", "output": "pairwise x_2 - x_3 (the largest pair)", "pair": [2, 3],
+        "M": 16.0, "corrected_bound": 3.55, "corrected_holds": True, "ratio": 0.75,
+        "reason": "pairwise x_2 - x_3 (the largest pair): H2 3 vs M/rho 4 (ratio 0.75)"}
+
+
+def test_final_bound_cases_verdicts_and_defaults():
+    g = builtin_graph("path:3")
+    case, pair = pc.final_bound_cases(g, 10.0, _H2(3.5, 3.4, 3.6), 1, 3.2, None, "W", 32.0)
+    assert case.verdict is V and pair.verdict is H       # 3.4 > 3.2; pair 2.997..3.003 < 3.2
+    assert case.extra["output"].startswith("x-bar") and "origin" not in case.extra
+    assert case.extra["corrected_holds"] is False and pair.extra["corrected_holds"] is False
+    assert case.extra["W"] == 32.0 and pair.extra["ratio"] == 3.0 / 3.2
+    case, pair = pc.final_bound_cases(g, 10.0, _H2(3.5, 3.4, 3.6), 1, 3.0, 4.0, "W", 32.0)
+    assert pair.verdict is I and case.verdict is V       # the pair's enclosure straddles 3
+    assert case.extra["corrected_holds"] is True and pair.extra["corrected_holds"] is True
+    # the largest pair by its H2 value, not by its indices: (1, 2) -> 1 + 4 + 2 = 7
+    h2 = _H2(3.5, 3.4, 3.6)
+    h2.gramian = np.array([[1.0, -1.0], [-1.0, 4.0]])
+    _, pair = pc.final_bound_cases(g, 10.0, h2, 1, 3.0, 4.0, "W", 32.0)
+    assert pair.extra["pair"] == [1, 2] and pair.lhs == pytest.approx(np.sqrt(7.0))
+    assert pair.extra["output"] == "pairwise x_1 - x_2 (the largest pair)"
+
+
+# --------------------------------------------------------------------- tail wiring
+
+
+def test_decide_tails_passes_the_structural_rate_of_each_group():
+    f = lambda r: 2.0 * r ** -0.5 * (1 + 0.015 * (-1) ** round(2 * np.log10(r)))  # noqa: E731
+
+    def case_at(key, rho):
+        lhs, rhs = f(rho), 4.0 * rho ** -0.5
+        return Case(key[0], rho, None, lhs, rhs, H if lhs < rhs else V)
+    keys = []
+
+    def structural_of(key):
+        keys.append(key)
+        return {"exponent": 0.5, "coefficient": 2.0, "argument": "exact"}
+    group = [case_at(("g", "x"), r) for r in tail.ladder(1e6)]
+    out = pc.decide_tails(list(group), {("g", "x"): group}, 0.5, case_at, structural_of)
+    d = out[("g", "x")]
+    assert keys == [("g", "x")] and d.structural["confirmed"]
+    assert d.kind == "ratio_constant" and d.evaluated_rho == []
+
+
+def test_tail_verdict_cases_with_plain_keys():
+    out = pc.tail_verdict_cases({"graph-a": _decision("unsettled", "inconclusive")})
+    assert len(out) == 1 and out[0].graph == "graph-a" and out[0].extra["output"] is None
+    assert out[0].extra["reason"] == "tail undecided: unsettled argument"
+
+
+def test_tail_summary_names():
+    d1, d2 = _decision("ratio_grows", "violated"), _decision("unsettled", "inconclusive")
+    assert pc.tail_summary({("g", "x-bar"): d1, "path:3": d2}) == {"g / x-bar": d1.to_dict(),
+                                                                    "path:3": d2.to_dict()}
+
+
+def test_tail_coverage_range():
+    decisions = {"a": _decision("ratio_grows", "violated"),
+                 "b": _decision("ratio_decays", "holds")}
+    assert pc.tail_coverage(_WS([4.0]), decisions, "base") == (
+        "base; beyond the grid (1..1e+06): the rate argument (ratio_decays, ratio_grows; "
+        "see details.tail)")
+    assert pc.tail_coverage(_WS([]), {}, "b").startswith("b; beyond the grid (1..1e+06)")
+    assert pc.tail_coverage(_WS([1e7]), {}, "b").startswith("b; beyond the grid (1..1e+07)")
+
+
+def test_searched_beyond_defaults():
+    out = pc.searched_beyond(_WS([4.0, 1.0]))
+    assert out == {"rho_max": 1e6, "count": 12,
+                   "why": "the bound claims search rho beyond the selection to decide 'for "
+                          "every rho >= 1'"}
+    out = pc.searched_beyond(_WS([]), {"a": _decision("k", "h", rhos=[2e7, 3e6])},
+                             extra_rhos=(5.0,), why="w")
+    assert out == {"rho_max": 2e7, "count": 3, "why": "w"}
+
+
+def test_drop_search_failures_records():
+    fail = Case("g", 1e7, None, None, 2.0, I, extra={"origin": "tail", "output": "pair",
+                                                      "reason": "float"})
+    kept, failures = pc.drop_search_failures([fail])
+    assert kept == [] and failures == [{"graph": "g", "rho": 1e7, "output": "pair",
+                                        "reason": "float"}]

@@ -296,3 +296,303 @@ def test_select_orders_uses_first(registry):
 def test_case_to_dict_encodes_non_finite_sides():
     d = Case("g", 1.0, None, float("inf"), float("nan"), H).to_dict()
     assert d["lhs"] == "inf" and d["rhs"] is None and d["verdict"] == "holds"
+
+
+# ------------------------------------------------------- serialization (read by the CLI/JSON)
+
+
+def test_case_to_dict_has_every_field():
+    c = Case("g", 4.0, 0.5, 1.0, 2.0, V, [0.9, 1.1], [1.9, 2.1], {"reason": "x", "k": 1})
+    assert c.to_dict() == {"graph": "g", "rho": 4.0, "delta": 0.5, "lhs": 1.0, "rhs": 2.0,
+                           "verdict": "violated", "lhs_enclosure": [0.9, 1.1],
+                           "rhs_enclosure": [1.9, 2.1], "reason": "x", "k": 1}
+
+
+@pytest.mark.parametrize("x, out", [(None, None), (float("nan"), None), (float("inf"), "inf"),
+                                    (float("-inf"), "-inf"), (-2.5, -2.5), (0.0, 0.0)])
+def test_num_encodes_non_finite_values(x, out):
+    assert claims._num(x) == out
+
+
+def test_result_and_claim_to_dict_have_every_field():
+    c = Claim("a.b", "Lemma 1", "it holds", ("x", "y"), None)
+    assert c.to_dict() == {"id": "a.b", "ref": "Lemma 1", "statement": "it holds",
+                           "uses": ["x", "y"]}
+    case = Case("g", 1.0, None, 1.0, 2.0, H)
+    r = Result(c, H, Rigor.CERTIFIED, "why", coverage="cov", method="m", margin=float("-inf"),
+               margin_kind="absolute", tolerance={"t": 1}, cases=[case], witness={"w": 1},
+               details={"d": 2})
+    assert r.to_dict() == {
+        "id": "a.b", "ref": "Lemma 1", "statement": "it holds", "uses": ["x", "y"],
+        "verdict": "holds", "rigor": "certified", "coverage": "cov", "method": "m",
+        "margin": "-inf", "margin_kind": "absolute", "reason": "why", "tolerance": {"t": 1},
+        "cases": [case.to_dict()], "witness": {"w": 1}, "details": {"d": 2}}
+
+
+# --------------------------------------------------------------- registry and selection
+
+
+def test_claim_decorator_registers_once(registry):
+    def check(ws):
+        return None
+    assert claims.claim("x.y", "ref", "stmt", uses=["a", "b"])(check) is check
+    assert registry == {"x.y": Claim("x.y", "ref", "stmt", ("a", "b"), check)}
+    with pytest.raises(RuntimeError, match="'x.y' registered twice"):
+        claims.claim("x.y", "ref2", "stmt2")(check)
+    claims.claim("x.z", "r", "s")(check)
+    assert registry["x.z"].uses == ()
+
+
+def test_load_all_registers_the_real_claims_in_module_order():
+    reg = claims.load_all()
+    assert reg is claims.REGISTRY
+    assert "thm1.bound_M" in reg and "cond.spanning_tree" in reg
+
+
+def test_select_without_patterns_takes_everything_once_in_dependency_order(registry):
+    registry.update({"a": fake_claim("a"), "b": fake_claim("b", uses=("a",)),
+                     "c": fake_claim("c", uses=("a", "unregistered")),
+                     "d": fake_claim("d", uses=("b", "c", "a"))})
+    for patterns in (None, []):
+        assert [c.id for c in claims.select(patterns)] == ["a", "b", "c", "d"]
+    # a diamond: "a" appears once; a use that is not registered is skipped
+    assert [c.id for c in claims.select(["d"])] == ["a", "b", "c", "d"]
+    assert [c.id for c in claims.select(["c"])] == ["a", "c"]
+
+
+def test_case_verdict_is_strict_by_default():
+    assert claims.case_verdict(1.0, 1.0, 0.0) is I
+    assert claims.case_verdict(1.0, 1.5, 0.5) is I
+    assert claims.case_verdict(1.0, 1.0, 0.0, strict=False) is H
+
+
+# ------------------------------------------------------------------- gates and run_claims
+
+
+def test_gate_names_every_weak_use(registry):
+    a, b = fake_claim("a", verdict=V), fake_claim("b", verdict=I)
+    c = fake_claim("c", uses=("a", "b", "missing"))
+    registry.update(a=a, b=b, c=c)
+    out = {r.claim.id: r for r in claims.run_claims([a, b, c], FakeWorkspace())}
+    assert out["c"].reason == ("its own cases hold, but it uses a (violated), b (inconclusive), "
+                               "missing (not run); c ok")
+
+
+def test_failing_hypothesis_skips_per_graph_hypotheses_and_keeps_looking(registry):
+    st, cx = fake_claim("cond.spanning_tree", verdict=NA), fake_claim("cond.x", verdict=NA)
+    step = fake_claim("step", uses=("cond.spanning_tree", "cond.x"))
+    registry.update({"cond.spanning_tree": st, "cond.x": cx, "step": step})
+    done = {"cond.spanning_tree": result_of(st, NA), "cond.x": result_of(cx, NA, "fails")}
+    cid, r = claims.failing_hypothesis(step, done)
+    assert cid == "cond.x" and r is done["cond.x"]
+    assert claims.failing_hypothesis(step, {"cond.spanning_tree": done["cond.spanning_tree"]}) \
+        is None
+    out = {r.claim.id: r for r in claims.run_claims([st, cx, step], FakeWorkspace())}
+    assert out["step"].verdict is NA
+
+
+def test_not_applicable_result_carries_the_condition(registry):
+    cond = Claim("cond.x", "r", "s", (), lambda ws: Result(cond, NA, Rigor.SYMBOLIC, "no way"))
+    step = fake_claim("step", uses=("cond.x",))
+    registry.update({"cond.x": cond, "step": step})
+    out = {r.claim.id: r for r in claims.run_claims([cond, step], FakeWorkspace())}
+    r = out["step"]
+    assert r.claim is step and r.verdict is NA and r.rigor is Rigor.SYMBOLIC
+    assert r.reason == "hypothesis fails: cond.x: no way"
+    assert r.coverage == "not evaluated: a hypothesis of the theorem fails for this input"
+    assert r.details == {"failing_hypothesis": "cond.x"}
+    r.to_dict()
+
+
+def test_internal_error_result_records_the_traceback():
+    c = fake_claim("a")
+    try:
+        raise KeyError("agent_norm")
+    except KeyError as exc:
+        r = claims.internal_error_result(c, exc)
+    assert r.claim is c and r.verdict is I and r.rigor is Rigor.NUMERICAL
+    assert r.reason == "internal error: KeyError: 'agent_norm'"
+    lines = r.details["traceback"].splitlines()
+    assert lines[0] == "Traceback (most recent call last):" and lines[1].startswith("  File ")
+    assert lines[-1] == "KeyError: 'agent_norm'"
+    assert r.details["internal_error"] is True and claims.is_internal_error(r)
+    r.to_dict()
+
+
+def test_checked_passes_the_workspace_and_keeps_the_claim(registry):
+    ws = FakeWorkspace()
+    seen = []
+
+    def check(ws_):
+        seen.append(ws_)
+        return result_of(ok, H)
+    ok = Claim("ok", "r", "s", (), check)
+    r = claims._checked(ok, ws)
+    assert seen == [ws] and r.verdict is H
+
+    def fails(ws_):
+        raise SolverError("no convergence")
+    bad = Claim("bad", "r", "s", (), fails)
+    r = claims._checked(bad, ws)
+    assert r.claim is bad and r.rigor is Rigor.NUMERICAL and r.verdict is I
+    assert r.reason == "the check could not complete: no convergence"
+    r.to_dict()
+
+    boom = Claim("boom", "r", "s", (), lambda ws_: 1 / 0)
+    r = claims._checked(boom, ws)
+    assert r.claim is boom and claims.is_internal_error(r) and "ZeroDivisionError" in r.reason
+
+    junk = Claim("junk", "r", "s", (), lambda ws_: "holds")
+    r = claims._checked(junk, ws)
+    assert r.claim is junk and claims.is_internal_error(r)
+    assert r.reason == ("internal error: TypeError: the check returned str, not a Result with "
+                        "a Verdict")
+    half = Claim("half", "r", "s", (), lambda ws_: Result(half, "holds", Rigor.NUMERICAL, "x"))
+    r = claims._checked(half, ws)
+    assert claims.is_internal_error(r) and "returned Result" in r.reason
+
+
+def test_run_claims_shares_results_with_later_checks_and_reports_each(registry):
+    ws = FakeWorkspace()
+    seen = {}
+
+    def b_check(ws_):
+        seen["ws"] = ws_
+        seen["a"] = ws_.results.get("a")
+        return result_of(b, H)
+    a = fake_claim("a")
+    b = Claim("b", "r", "s", ("a",), b_check)
+    registry.update(a=a, b=b)
+    reported = []
+    results = claims.run_claims([a, b], ws, on_result=reported.append)
+    assert seen["ws"] is ws and seen["a"] is results[0] and seen["a"].claim is a
+    assert ws.results == {"a": results[0], "b": results[1]}
+    assert reported == results and all(isinstance(r, Result) for r in reported)
+
+
+# ------------------------------------------------------------------- summarize_cases
+
+
+def _summ(cases, **kw):
+    kw.setdefault("holds_reason", "fine")
+    return claims.summarize_cases(fake_claim("a"), cases, Rigor.CERTIFIED, "m", "cov", DEFAULT,
+                                  **kw)
+
+
+def test_summarize_cases_fills_every_field():
+    c = fake_claim("a")
+    cases = [_case(1.0, 2.0, H)]
+    r = claims.summarize_cases(c, cases, Rigor.CERTIFIED, "meth", "cov", DEFAULT, "fine",
+                               details={"k": 1})
+    assert r.claim is c and r.verdict is H and r.rigor is Rigor.CERTIFIED
+    assert r.method == "meth" and r.coverage == "cov" and r.margin_kind == "relative"
+    assert r.tolerance == DEFAULT.as_dict() and r.cases is cases and r.details == {"k": 1}
+    assert r.reason == "fine" and r.margin == 0.5
+    r = claims.summarize_cases(c, cases, Rigor.CERTIFIED, "meth", "cov", DEFAULT, "fine",
+                               margin_kind="absolute")
+    assert r.margin_kind == "absolute" and r.details == {}
+    r.to_dict()
+
+
+def test_summarize_worst_case_by_the_margin_kind():
+    # relative margins 0.5 and 1/3, absolute margins 1 and 5: the two kinds pick different cases
+    cases = [_case(1.0, 2.0, H, 1.0), _case(10.0, 15.0, H, 2.0)]
+    assert _summ(cases).margin == pytest.approx(1 / 3)
+    assert _summ(cases, margin_kind="absolute").margin == 1.0
+
+
+def test_summarize_margin_skips_cases_without_both_sides_and_not_applicable_ones():
+    cases = [_case(1.0, 2.0, H), _case(None, 2.0, I), _case(2.0, None, I),
+             _case(5.0, 1.0, NA)]
+    r = _summ(cases)
+    assert r.verdict is I and r.margin == 0.5
+
+
+def test_summarize_witness_of_a_single_violated_case_and_of_cases_without_sides():
+    r = _summ([_case(1.0, 2.0, H, 1.0), _case(3.0, 2.0, V, 2.0, "bad")])
+    assert r.witness["rho"] == 2.0 and r.margin == -0.5
+    # violated cases without a lhs (a witness from a solver, say): the first one
+    cases = [Case("g", 5.0, None, None, None, V, extra={"reason": "first"}),
+             Case("g", 6.0, None, None, None, V, extra={"reason": "second"})]
+    r = _summ(cases)
+    assert r.verdict is V and r.witness["rho"] == 5.0 and r.margin is None
+    assert r.reason == "2 case(s) violated; worst at graph=g, rho=5: first"
+
+
+def test_summarize_uses_witness_of():
+    seen = []
+
+    def witness_of(case):
+        seen.append(case)
+        return {"rho": case.rho, "custom": True}
+    cases = [_case(3.0, 2.0, V, 2.0), _case(5.0, 2.0, V, 3.0)]
+    r = _summ(cases, witness_of=witness_of)
+    assert r.witness == {"rho": 3.0, "custom": True} and seen == [cases[1]]
+
+
+def test_summarize_reasons_name_the_case():
+    r = _summ([Case("g", 10 ** 0.5, 0.5, 3.0, 2.0, V, extra={"reason": "bad"})])
+    assert r.reason == "1 case(s) violated; worst at graph=g, rho=3.16228, delta=0.5: bad"
+    r = _summ([_case(1.0, 2.0, H), Case("g", 2.0, None, 1.0, 1.0, I)])
+    # no reason recorded: nothing after the colon (the reason is only stripped of spaces)
+    assert r.reason == "1 case(s) inconclusive; first at graph=g, rho=2:"
+    r = _summ([Case(None, None, None, None, None, NA, extra={"reason": "hyp"})])
+    assert r.reason == "1 case(s) not applicable; first at : hyp"
+    assert _summ([]).reason == "no case could be checked"
+
+
+# ---------------------------------------------------------------- statement-level verdicts
+
+
+def _check_statement(r, thm, done, verdict, reason):
+    uses = [done[d] for d in thm.uses if d in done]
+    assert r.claim is thm and r.verdict is verdict and r.reason == reason
+    assert r.rigor is claims.weakest_rigor([u.rigor for u in uses])
+    assert r.details == {"uses": {u.claim.id: u.verdict.value for u in uses}}
+    r.to_dict()
+
+
+def _done_rigor(**spec):
+    out = {}
+    for cid, (v, rigor) in spec.items():
+        cid = cid.replace("_", ".")
+        out[cid] = Result(fake_claim(cid), v, rigor, f"{cid} says so")
+    return out
+
+
+S, C = Rigor.SYMBOLIC, Rigor.CERTIFIED
+
+
+def test_statement_result_every_branch_fills_every_field():
+    thm = fake_claim("thm", uses=("cond.x", "s.a", "s.b", "step"))
+    own = ("s.a", "s.b")
+    done = _done_rigor(cond_x=(H, S), s_a=(V, C), s_b=(V, S), step=(H, S))
+    _check_statement(claims.statement_result(thm, done, own), thm, done, V,
+                     "its statement fails: s.a, s.b")
+    done = _done_rigor(cond_x=(H, S), s_a=(H, C))
+    _check_statement(claims.statement_result(thm, done, own), thm, done, I,
+                     "not all it uses was run: s.b, step")
+    done = _done_rigor(cond_x=(NA, C), s_a=(NA, S), s_b=(NA, S), step=(H, S))
+    _check_statement(claims.statement_result(thm, done, own), thm, done, NA,
+                     "a hypothesis fails: cond.x: cond.x says so")
+    done = _done_rigor(cond_x=(H, S), s_a=(H, C), s_b=(H, S), step=(H, S))
+    _check_statement(claims.statement_result(thm, done, own), thm, done, H,
+                     "every claim it uses holds")
+    done = _done_rigor(cond_x=(H, S), s_a=(H, C), s_b=(H, S), step=(I, S))
+    _check_statement(claims.statement_result(thm, done, own), thm, done, I,
+                     "its statement's own checks hold, but its proof as written does not: "
+                     "step (inconclusive)")
+    done = _done_rigor(cond_x=(H, S), s_a=(I, C), s_b=(H, S), step=(V, S))
+    _check_statement(claims.statement_result(thm, done, own), thm, done, I,
+                     "s.a (inconclusive), step (violated)")
+
+
+@pytest.mark.xfail(strict=True, raises=TypeError, reason=(
+    "source bug (verify/claims.py summarize_cases): the witness is chosen by relative_margin "
+    "whenever the first violated case has a lhs, so a violated case without a rhs (the "
+    "'almost' claims' cases: lhs = the last value, rhs = None) or a mix of violated cases "
+    "with and without sides raises TypeError: an internal error (exit 4) instead of violated"))
+def test_summarize_a_violated_case_without_a_rhs_is_violated():
+    cases = [Case("g", 1e6, None, 0.5, None, V, extra={"reason": "plateau"})]
+    r = _summ(cases)
+    assert r.verdict is V and r.witness["rho"] == 1e6
