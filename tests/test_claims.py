@@ -534,8 +534,8 @@ def test_summarize_reasons_name_the_case():
     r = _summ([Case("g", 10 ** 0.5, 0.5, 3.0, 2.0, V, extra={"reason": "bad"})])
     assert r.reason == "1 case(s) violated; worst at graph=g, rho=3.16228, delta=0.5: bad"
     r = _summ([_case(1.0, 2.0, H), Case("g", 2.0, None, 1.0, 1.0, I)])
-    # no reason recorded: nothing after the colon (the reason is only stripped of spaces)
-    assert r.reason == "1 case(s) inconclusive; first at graph=g, rho=2:"
+    # no reason recorded: the sentence ends at the case, without a dangling colon
+    assert r.reason == "1 case(s) inconclusive; first at graph=g, rho=2"
     r = _summ([Case(None, None, None, None, None, NA, extra={"reason": "hyp"})])
     assert r.reason == "1 case(s) not applicable; first at : hyp"
     assert _summ([]).reason == "no case could be checked"
@@ -587,12 +587,12 @@ def test_statement_result_every_branch_fills_every_field():
                      "s.a (inconclusive), step (violated)")
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason=(
-    "source bug (verify/claims.py summarize_cases): the witness is chosen by relative_margin "
-    "whenever the first violated case has a lhs, so a violated case without a rhs (the "
-    "'almost' claims' cases: lhs = the last value, rhs = None) or a mix of violated cases "
-    "with and without sides raises TypeError: an internal error (exit 4) instead of violated"))
 def test_summarize_a_violated_case_without_a_rhs_is_violated():
+    """A violation without two sides (the 'almost' claims: lhs = the last value, rhs = None)
+    is violated with itself as the witness, alone or beside sided violations."""
     cases = [Case("g", 1e6, None, 0.5, None, V, extra={"reason": "plateau"})]
     r = _summ(cases)
     assert r.verdict is V and r.witness["rho"] == 1e6
+    mixed = cases + [Case("h", 2.0, None, 3.0, 1.0, V, extra={"reason": "sided"})]
+    r = _summ(mixed)
+    assert r.verdict is V and r.witness["rho"] == 2.0      # the sided one, by its margin

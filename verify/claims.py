@@ -384,8 +384,10 @@ def summarize_cases(claim_, cases, rigor, method, coverage, tol, holds_reason,
     witness = None
     if verdict is Verdict.VIOLATED:
         bad = [c for c in cases if c.verdict is Verdict.VIOLATED]
-        w = min(bad, key=lambda c: relative_margin(c.lhs, c.rhs)) if bad[0].lhs is not None \
-            else bad[0]
+        # the worst by margin among the violated cases that have both sides; a violation
+        # without two sides (a positive limit, an unstable certificate) is its own witness
+        sided = [c for c in bad if c.lhs is not None and c.rhs is not None]
+        w = min(sided, key=lambda c: relative_margin(c.lhs, c.rhs)) if sided else bad[0]
         witness = witness_of(w) if witness_of else w.to_dict()
         reason = _first_reason(bad, "violated", worst=w)
     elif verdict is Verdict.INCONCLUSIVE:
@@ -414,7 +416,8 @@ def _first_reason(cases, word, worst=None):
     case = worst or cases[0]
     label = "worst" if worst is not None else "first"
     why = case.extra.get("reason", "")
-    return f"{len(cases)} case(s) {word}; {label} at {_where(case)}: {why}".strip()
+    head = f"{len(cases)} case(s) {word}; {label} at {_where(case)}"
+    return f"{head}: {why}" if why else head
 
 
 def _num(x):
