@@ -173,6 +173,10 @@ def test_almost_is_violated_outside_its_hypotheses():
     case = theorem1_h2.almost_case(w, w.graphs[0], series)
     assert case.verdict is Verdict.VIOLATED, case.extra["reason"]
     assert case.extra["limit"]["limit"] > 0
+    # and summarized as the claim does (lhs without rhs): violated, not an internal error
+    from proofs.cases import result as summarize
+    almost = summarize(w, "thm1.almost", [case], claims.Rigor.NUMERICAL, "m", "c", "ok")
+    assert almost.verdict is Verdict.VIOLATED and almost.witness["graph"] == "paper-N3"
 
 
 def test_thm1_statement_is_not_proved_as_written(ws):
