@@ -193,3 +193,35 @@ def test_mimo_model_end_to_end():
     assert results["thm1.sync"].verdict is Verdict.HOLDS
     assert results["thm1.hurwitz_A_rhoBBP"].verdict is Verdict.HOLDS
     assert results["thm1.theta"].verdict is Verdict.HOLDS
+
+
+def test_W2_verdict_is_computed_not_a_literal(ws, monkeypatch):
+    """Negative control: a W2 whose samples are not all finite is not 'finite' (inconclusive)."""
+    from dataclasses import replace
+
+    case, w = theorem1_h2.w2_case(ws, ws.graphs[0])
+    assert case.verdict is Verdict.HOLDS and np.isfinite(w.upper)
+    broken = replace(w, samples=w.samples + [{"epsilon": 0.5, "lower": 1.0,
+                                              "upper": float("inf")}])
+    monkeypatch.setattr(ws, "W2", lambda graph: broken)
+    bad, _ = theorem1_h2.w2_case(ws, ws.graphs[0])
+    assert bad.verdict is Verdict.INCONCLUSIVE and "not established" in bad.extra["reason"]
+
+
+def test_theorem_statements_use_necessity_and_leave_the_remark_out():
+    thm1 = claims.REGISTRY["thm1"]
+    assert {"nec.stabilizable", "nec.closed_lhp", "nec.spanning_tree",
+            "nec.imE_in_imB"} <= set(thm1.uses)
+    assert "thm1.rho_range" not in thm1.uses
+    thm2 = claims.REGISTRY["thm2"]
+    assert {c.replace("cond.", "nec.") for c in theorem1.SYNC_USES if c.startswith("cond.")} \
+        <= set(thm2.uses)
+    assert "nec.detectable" in thm2.uses and "nec.min_phase_left_invertible" in thm2.uses
+    # a violated necessity claim would make the statement violated
+    from verify.claims import Rigor, Result
+    done = {cid: Result(claims.REGISTRY[cid], Verdict.HOLDS, Rigor.NUMERICAL, "ok")
+            for cid in thm1.uses}
+    done["nec.spanning_tree"] = Result(claims.REGISTRY["nec.spanning_tree"],
+                                       Verdict.VIOLATED, Rigor.NUMERICAL, "no")
+    r = claims.statement_result(thm1, done, theorem1.STATEMENT)
+    assert r.verdict is Verdict.VIOLATED and "nec.spanning_tree" in r.reason

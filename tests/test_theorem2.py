@@ -365,3 +365,22 @@ def test_other_models_end_to_end(model, claim_ids):
     if "thm2" in results:
         assert results["thm2.bound_W"].details["corrected_holds_on_every_case"]
         assert results["thm2.almost"].verdict is Verdict.HOLDS
+
+
+def test_V0_identity_steps_are_recorded_not_counted():
+    """(2) Young's inequality and (3) the norm product are identities: they never make the
+    claim hold or violated; a broken evaluation of one is inconclusive (the toolkit's own
+    algebra), and step (1) alone decides."""
+    def steps(identity, young, norm):
+        return {"identity": {"verdict": identity}, "young": {"verdict": young},
+                "norm_product": {"verdict": norm}}
+
+    H, V, I = Verdict.HOLDS, Verdict.VIOLATED, Verdict.INCONCLUSIVE
+    s = steps(H, H, H)
+    assert theorem2.v0_verdict(s) is H
+    assert s["young"]["kind"].startswith("identity") and s["identity"]["kind"] == "check"
+    assert theorem2.v0_verdict(steps(V, H, H)) is V
+    assert theorem2.v0_verdict(steps(I, H, H)) is I
+    assert theorem2.v0_verdict(steps(H, V, H)) is I           # never a violation of the paper
+    assert theorem2.v0_verdict(steps(H, H, V)) is I
+    assert theorem2.v0_verdict(steps(V, V, H)) is V
