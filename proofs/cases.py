@@ -41,9 +41,14 @@ def not_applicable_case(graph, rho, failing):
 
 def result(ws, cid, cases, rigor, method, coverage, holds_reason, margin_kind="relative",
            details=None):
-    return claims.summarize_cases(claims.REGISTRY[cid], cases, rigor, method=method,
-                                  coverage=coverage, tol=ws.tol, holds_reason=holds_reason,
-                                  margin_kind=margin_kind, details=details)
+    res = claims.summarize_cases(claims.REGISTRY[cid], cases, rigor, method=method,
+                                 coverage=coverage, tol=ws.tol, holds_reason=holds_reason,
+                                 margin_kind=margin_kind, details=details)
+    if res.verdict is Verdict.NOT_APPLICABLE:
+        # nothing was evaluated: no search beyond the selection, no coverage to claim
+        res.details.pop("searched_beyond", None)
+        res.coverage = "not evaluated: a hypothesis fails for this input"
+    return res
 
 
 def bound_case(graph, rho, lhs, rhs, rhs_error=0.0, extra=None):

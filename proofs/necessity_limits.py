@@ -258,6 +258,26 @@ def certificate_shift(model, P):
     return float((points[k] + points[k + 1]) / 2)
 
 
+def _per_graph_witness(small):
+    """One case per base graph: witnessed (holds) when the loop at some small eps is certified
+    unstable, which is all the argument needs (one graph on which Protocol 1 fails); a small
+    eps whose certificate cannot decide (an eigenvalue at the shift, say) is no evidence
+    either way and does not spoil the others."""
+    out = []
+    for name in dict.fromkeys(c.extra["base_graph"] for c in small):
+        mine = [c for c in small if c.extra["base_graph"] == name]
+        unstable = [c for c in mine if c.extra["status"] == "unstable"]
+        verdict = Verdict.HOLDS if unstable else Verdict.INCONCLUSIVE
+        at = ", ".join(format(c.extra["epsilon"], "g") for c in unstable)
+        why = (f"{name}: certified unstable at eps = {at}" if unstable else
+               f"{name}: no small eps certified unstable: "
+               + "; ".join(c.extra["reason"] for c in mine))
+        out.append(Case(name, CLOSED_LHP_RHO, None, None, None, verdict, extra={
+            "epsilons": [c.extra["epsilon"] for c in mine],
+            "unstable_at": [c.extra["epsilon"] for c in unstable], "reason": why}))
+    return out
+
+
 def _epsilon_case(model, P, graph, eps, tol, expect_unstable, shift=0.0):
     g = scaled_graph(graph, eps)
     A_red = protocols.protocol1(model.with_full_state(), g, CLOSED_LHP_RHO, P).sync_error.A
@@ -266,7 +286,7 @@ def _epsilon_case(model, P, graph, eps, tol, expect_unstable, shift=0.0):
     if expect_unstable:
         verdict = Verdict.HOLDS if cert.status == "unstable" else Verdict.INCONCLUSIVE
     else:
-        verdict = Verdict.HOLDS  # informational: large eps may or may not be stable
+        verdict = Verdict.NOT_APPLICABLE  # information only: never counted as evidence
     what = (f"A_red - {used:.3g} I (an eigenvalue with Re > {used:.3g} certified makes "
             "A_red unstable)" if used else "A_red")
     return Case(g.name, CLOSED_LHP_RHO, None, None, None, verdict, extra={
@@ -324,6 +344,7 @@ def nec_closed_lhp(ws):
     small = [_epsilon_case(model, P, g, e, ws.tol, True, shift)
              for g in graphs for e in SMALL_EPSILONS]
     large = [_epsilon_case(model, P, g, e, ws.tol, False) for g in graphs for e in LARGE_EPSILONS]
+    witnessed = _per_graph_witness(small)
     counts = {f"{c.extra['base_graph']}*{c.extra['epsilon']:g}": c.extra["unstable_count"]
               for c in small}
     stable_large = [c.graph for c in large if c.extra["status"] == "hurwitz"]
@@ -338,12 +359,14 @@ def nec_closed_lhp(ws):
               f"certified unstable for eps in {list(SMALL_EPSILONS)} (an eigenvalue with "
               f"Re > {shift:.3g}: inertia of A_red - {shift:.3g} I; counts {counts}); {tail}")
     witness = witness_info(source, [model], graphs, why, graph_note)
-    return _result("nec.closed_lhp", small + large, Rigor.NUMERICAL, reason, GENERAL, ws,
+    return _result("nec.closed_lhp", witnessed, Rigor.NUMERICAL, reason, GENERAL, ws,
                    "inertia of a checked Lyapunov solution (verify.lyapunov)",
                    f"{len(graphs)} graph(s) x ({len(SMALL_EPSILONS)} small + "
                    f"{len(LARGE_EPSILONS)} large epsilons)",
                    details={"witness_model_data": model.to_dict(), "gain": gain,
-                            "own_condition": own.to_dict(), "notes": notes},
+                            "own_condition": own.to_dict(), "notes": notes,
+                            "epsilon_cases": [c.to_dict() for c in small],
+                            "large_epsilon_information": [c.to_dict() for c in large]},
                    tolerance={"shift": UNSTABLE_SHIFT, "rho": CLOSED_LHP_RHO,
                               "certificate_shift": shift}, witness=witness)
 

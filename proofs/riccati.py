@@ -266,8 +266,8 @@ def _apply_extra_checks(case, count, pd, complete, cas, unique_below=None, exist
             f"{pd} positive definite solutions at this delta and at every delta / 10^k, "
             f"k = 1..{UNIQUENESS_SEARCH_DECADES}: no delta of the search makes Q_rho > 0 "
             "unique, which a finite search cannot turn into a refutation of 'there exists "
-            "delta small enough'; the stabilizing solution (A - delta^-2 Q C'C Hurwitz) is "
-            "unique and is the one used")
+            "delta small enough'; the stabilizing solution (A - Q (delta^-2 C'C - rho^2 I) "
+            "Hurwitz, from the Hamiltonian's stable subspace) is unique and is the one used")
         case.extra["unique_below_delta"] = None
     elif pd != 1 and unique_below is None:
         case.verdict = Verdict.VIOLATED

@@ -434,4 +434,5 @@ STATEMENT = ("thm1.sync", "thm1.almost") + NECESSITY
               "in uses.",
     uses=SYNC_USES + ("cond.imE_in_imB",) + NECESSITY + STEPS)
 def thm1(ws):
-    return claims.statement_result(claims.REGISTRY["thm1"], ws.results, STATEMENT)
+    return claims.statement_result(claims.REGISTRY["thm1"], ws.results, STATEMENT,
+                                   applies=("thm1.sync", "thm1.almost"))

@@ -347,7 +347,7 @@ def h2_series(ws, graph, protocol="full"):
     return series
 
 
-def almost_case(ws, graph, series, structural=None):
+def almost_case(ws, graph, series, structural=None, skipped=()):
     """The verdict of 'tends to 0' on one graph: the limit decision on the ladder's series
     (verify.tail.decide_limit) and, where the structure gives it, the limit system's
     coefficient c (H2 = (c + o(1)) rho^-1/2, so the norm tends to 0). Violated when the
@@ -356,6 +356,9 @@ def almost_case(ws, graph, series, structural=None):
     verdict = {"holds": Verdict.HOLDS, "violated": Verdict.VIOLATED}.get(
         decision["verdict"], Verdict.INCONCLUSIVE)
     reason = decision["argument"]
+    if skipped:
+        reason += (f"; {len(skipped)} rung(s) of the ladder could not be computed (first, rho = "
+                   f"{skipped[0]['rho']:g}: {skipped[0]['reason']})")
     if structural is not None and verdict is Verdict.HOLDS:
         reason += f"; structure: H2 = ({structural:.6g} + o(1)) rho^-1/2 ({STRUCTURAL_ARGUMENT})"
     fit = decision.get("fit") or {}

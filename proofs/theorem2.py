@@ -755,4 +755,5 @@ STATEMENT = ("thm2.sync", "thm2.almost") + NECESSITY
               "proved by the steps listed in uses.",
     uses=CONDITION_IDS + ("are.P", "are.Q", "lemma1.spectrum") + NECESSITY + STEPS)
 def thm2(ws):
-    return claims.statement_result(claims.REGISTRY["thm2"], ws.results, STATEMENT)
+    return claims.statement_result(claims.REGISTRY["thm2"], ws.results, STATEMENT,
+                                   applies=("thm2.sync", "thm2.almost"))

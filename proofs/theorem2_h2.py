@@ -350,7 +350,7 @@ def thm2_almost(ws):
             cases.append(_hyp_not_applicable(graph, None, "auto", failing))
             continue
         series, skipped = auto_series(ws, graph)
-        case = almost_case(ws, graph, series)
+        case = almost_case(ws, graph, series, skipped=skipped)
         case.extra["skipped"] = skipped
         fits[graph.name] = case.extra["limit"]
         cases.append(case)

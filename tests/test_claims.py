@@ -280,9 +280,15 @@ def test_statement_not_applicable_when_a_hypothesis_fails():
     thm = fake_claim("thm", uses=("cond.x", "s.a"))
     r = claims.statement_result(thm, _done(cond_x=NA, s_a=NA), ("s.a",))
     assert r.verdict is NA and "cond.x" in r.reason
-    # but a statement claim that was checked and holds is not hidden by it
+    # a statement claim that was checked and holds where the hypothesis holds (another graph)
+    # holds there, and the reason names the hypothesis that failed elsewhere
     r = claims.statement_result(thm, _done(cond_x=NA, s_a=H), ("s.a",))
-    assert r.verdict is I
+    assert r.verdict is H and "not applicable: cond.x" in r.reason
+    # and the part with hypotheses decides applicability, not the whole statement
+    thm2 = fake_claim("thm", uses=("cond.x", "s.a", "nec.y"))
+    r = claims.statement_result(thm2, _done(cond_x=NA, s_a=NA, nec_y=H), ("s.a", "nec.y"),
+                                applies=("s.a",))
+    assert r.verdict is NA and r.reason.startswith("a hypothesis fails: cond.x")
 
 
 def test_select_orders_uses_first(registry):
@@ -596,3 +602,17 @@ def test_summarize_a_violated_case_without_a_rhs_is_violated():
     mixed = cases + [Case("h", 2.0, None, 3.0, 1.0, V, extra={"reason": "sided"})]
     r = _summ(mixed)
     assert r.verdict is V and r.witness["rho"] == 2.0      # the sided one, by its margin
+
+
+def test_a_not_applicable_step_keeps_a_claim_from_holding(registry):
+    """A proof step that did not apply to the selection (not_applicable, not a cond.*) is no
+    step of this proof: the claim using it is inconclusive; a not_applicable cond.* (decided
+    per graph inside the claim) does not weaken it."""
+    step = fake_claim("step", verdict=NA)
+    cond = fake_claim("cond.spanning_tree", verdict=NA)
+    top = fake_claim("top", uses=("step",))
+    other = fake_claim("other", uses=("cond.spanning_tree",))
+    registry.update({"step": step, "cond.spanning_tree": cond, "top": top, "other": other})
+    out = {r.claim.id: r for r in claims.run_claims([step, cond, top, other], FakeWorkspace())}
+    assert out["top"].verdict is I and "step (not_applicable)" in out["top"].reason
+    assert out["other"].verdict is H

@@ -330,11 +330,11 @@ def test_spanning_tree_witness_and_negative_control():
 
 
 def test_closed_lhp_witness_unstable_for_small_epsilon(default_results):
-    cases = default_results["nec.closed_lhp"].cases
-    small = [c for c in cases if c.extra["role"].startswith("small")]
-    assert small and all(c.extra["status"] == "unstable" and c.extra["unstable_count"] >= 1
-                         for c in small)
-    assert any(c.extra["status"] == "hurwitz" for c in cases if c not in small)
+    res = default_results["nec.closed_lhp"]
+    small = res.details["epsilon_cases"]
+    assert small and all(c["status"] == "unstable" and c["unstable_count"] >= 1 for c in small)
+    assert all(c.verdict is Verdict.HOLDS and c.extra["unstable_at"] for c in res.cases)
+    assert any(c["status"] == "hurwitz" for c in res.details["large_epsilon_information"])
 
 
 def test_imE_witness_plateaus_while_control_decays(default_results):

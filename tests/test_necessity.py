@@ -107,9 +107,32 @@ def test_own_unstable_model_with_axis_modes_is_certified_by_a_shift():
     assert result.details["witness_model"] == "chain+unstable"
     shift = result.tolerance["certificate_shift"]
     assert 0 < shift < 0.5
-    small = [c for c in result.cases if c.extra["role"].startswith("small")]
-    assert all(c.extra["status"] == "unstable" and c.extra["certificate_shift"] == shift
-               for c in small)
+    small = result.details["epsilon_cases"]
+    assert all(c["status"] == "unstable" and c["certificate_shift"] == shift for c in small)
+
+
+def test_closed_lhp_one_certified_epsilon_witnesses_the_graph():
+    """A user's graph (weights 1, 2.5, 0.5, 1, 3) puts an eigenvalue of the scaled loop
+    exactly at the certificate's shift for eps = 0.1, so that eps cannot be decided; the
+    smaller eps are certified unstable, which is all the argument needs: the claim holds,
+    and the undecided eps is recorded, not counted."""
+    from verify.graph import Graph
+
+    g = Graph.from_edges(5, [(2, 1, 1.0), (3, 2, 2.5), (4, 2, 0.5), (4, 3, 1.0), (5, 4, 3.0)],
+                         name="user-tree")
+    model = AgentModel("unstable", [[1.0, 1.0], [0.0, -1.0]], [[0.0], [1.0]], [[1.0, 0.0]],
+                       [[0.0], [1.0]])
+    result = run("nec.closed_lhp", workspace(model, [g]))
+    assert result.verdict is Verdict.HOLDS, result.reason
+    case, = result.cases
+    assert case.extra["unstable_at"] and len(case.extra["unstable_at"]) >= 2
+    # negative control: with no epsilon certified unstable the graph is not witnessed
+    mine = [dict(c, status="undecided") for c in result.details["epsilon_cases"]]
+    from verify.claims import Case as C
+    fake = [C(c["graph"], 1.0, None, None, None, Verdict.INCONCLUSIVE, extra={
+        "base_graph": "user-tree", "epsilon": c["epsilon"], "status": "undecided",
+        "reason": "undecided"}) for c in mine]
+    assert necl._per_graph_witness(fake)[0].verdict is Verdict.INCONCLUSIVE
 
 
 def test_E_outside_B_witness_plateaus_while_its_projection_decays():

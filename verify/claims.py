@@ -145,7 +145,7 @@ def select(patterns=None):
     if not patterns:
         wanted = list(REGISTRY)
     else:
-        wanted = [cid for cid in REGISTRY if any(fnmatch.fnmatchcase(cid, p) for p in patterns)]
+        wanted = [cid for cid in REGISTRY if any(matches(cid, p) for p in patterns)]
     order, seen = [], set()
 
     def visit(cid):
@@ -164,7 +164,13 @@ def select(patterns=None):
 def unknown_patterns(patterns):
     """The patterns that match no registered claim id."""
     load_all()
-    return [p for p in patterns if not any(fnmatch.fnmatchcase(c, p) for c in REGISTRY)]
+    return [p for p in patterns if not any(matches(c, p) for c in REGISTRY)]
+
+
+def matches(claim_id, pattern):
+    """A glob on claim ids; ``thm1.*`` also takes the statement ``thm1`` itself."""
+    return fnmatch.fnmatchcase(claim_id, pattern) or (
+        pattern.endswith(".*") and claim_id == pattern[:-2])
 
 
 def combine(verdicts):
@@ -206,13 +212,25 @@ def case_verdict(lhs, rhs, error, strict=True):
     return Verdict.INCONCLUSIVE
 
 
+def _weak_use(dep, done):
+    """Does this use keep a claim from holding? Violated, inconclusive and not run always do;
+    not_applicable does too, except for a hypothesis (``cond.*``), whose failure the claim
+    itself handles per graph or that gates it altogether: a proof step that did not apply
+    to the selection is no step of this proof."""
+    if dep not in done:
+        return True
+    v = done[dep].verdict
+    return v in (Verdict.VIOLATED, Verdict.INCONCLUSIVE) or (
+        v is Verdict.NOT_APPLICABLE and not dep.startswith("cond."))
+
+
 def _gate(result, done):
     """A result that holds by its own cases holds only if everything it uses holds; a use
     that was not run is missing evidence, which never counts as holding."""
     if result.verdict is not Verdict.HOLDS:
         return result
     weak = [(d, done[d].verdict.value if d in done else "not run") for d in result.claim.uses
-            if d not in done or done[d].verdict in (Verdict.VIOLATED, Verdict.INCONCLUSIVE)]
+            if _weak_use(d, done)]
     if weak:
         result.verdict = Verdict.INCONCLUSIVE
         names = ", ".join(f"{d} ({v})" for d, v in weak)
@@ -290,18 +308,21 @@ def _checked(claim_, workspace):
     return result
 
 
-def statement_result(claim_, done, statement_ids):
+def statement_result(claim_, done, statement_ids, applies=None):
     """The verdict of a statement-level claim (a theorem) from those of the claims it uses.
 
     Violated when one of ``statement_ids`` (what the theorem itself asserts) is violated;
-    holds only when everything it uses holds (not_applicable hypotheses make it not
-    applicable); otherwise inconclusive: the statement's own checks may hold while a step of
-    its proof fails, and the reason says which."""
+    not_applicable when every claim of ``applies`` (the part that has hypotheses, default
+    ``statement_ids``) is not_applicable; holds when nothing it uses is violated or
+    inconclusive (a not_applicable use is a hypothesis failing for some input, named in the
+    reason, not a failure); otherwise inconclusive: the statement's own checks may hold while
+    a step of its proof fails, and the reason says which."""
+    applies = statement_ids if applies is None else applies
     uses = [done[d] for d in claim_.uses if d in done]
     missing = [d for d in claim_.uses if d not in done]
     violated_statement = [r for r in uses if r.claim.id in statement_ids
                           and r.verdict is Verdict.VIOLATED]
-    not_holding = [r for r in uses if r.verdict is not Verdict.HOLDS]
+    failing = [r for r in uses if r.verdict in (Verdict.VIOLATED, Verdict.INCONCLUSIVE)]
     hypotheses = [r for r in uses if r.verdict is Verdict.NOT_APPLICABLE]
     rigor = weakest_rigor([r.rigor for r in uses])
     listing = {r.claim.id: r.verdict.value for r in uses}
@@ -313,19 +334,21 @@ def statement_result(claim_, done, statement_ids):
         return Result(claim_, Verdict.INCONCLUSIVE, rigor,
                       f"not all it uses was run: {', '.join(missing)}",
                       details={"uses": listing})
-    if hypotheses and all(r.claim.id not in statement_ids or
-                          r.verdict is Verdict.NOT_APPLICABLE for r in uses
-                          if r.claim.id in statement_ids):
-        first = hypotheses[0]
+    applying = [r for r in uses if r.claim.id in applies]
+    if hypotheses and applying and all(r.verdict is Verdict.NOT_APPLICABLE for r in applying):
+        first = next((r for r in hypotheses if r.claim.id.startswith("cond.")), hypotheses[0])
         return Result(claim_, Verdict.NOT_APPLICABLE, rigor,
                       f"a hypothesis fails: {first.claim.id}: {first.reason}",
                       details={"uses": listing})
-    if not not_holding:
-        return Result(claim_, Verdict.HOLDS, rigor, "every claim it uses holds",
-                      details={"uses": listing})
+    if not failing:
+        reason = "every claim it uses holds"
+        if hypotheses:
+            reason += " where its hypotheses hold (not applicable: " + ", ".join(
+                r.claim.id for r in hypotheses) + ")"
+        return Result(claim_, Verdict.HOLDS, rigor, reason, details={"uses": listing})
     own = [r for r in uses if r.claim.id in statement_ids]
-    own_ok = all(r.verdict is Verdict.HOLDS for r in own)
-    steps = ", ".join(f"{r.claim.id} ({r.verdict.value})" for r in not_holding)
+    own_ok = all(r.verdict in (Verdict.HOLDS, Verdict.NOT_APPLICABLE) for r in own)
+    steps = ", ".join(f"{r.claim.id} ({r.verdict.value})" for r in failing)
     prefix = ("its statement's own checks hold, but its proof as written does not: "
               if own_ok else "")
     return Result(claim_, Verdict.INCONCLUSIVE, rigor, prefix + steps,

@@ -9,7 +9,6 @@ work.
 """
 
 import argparse
-import fnmatch
 import sys
 import time
 
@@ -134,7 +133,7 @@ def explain_patterns(args):
 def _check_explain(patterns, selected):
     ids = [c.id for c in selected]
     for p in patterns:
-        if not any(fnmatch.fnmatchcase(cid, p) for cid in ids):
+        if not any(claims.matches(cid, p) for cid in ids):
             unknown = claims.unknown_patterns([p])
             raise InputError("--explain", f"no claim id matches {p!r} (see 'verify list')"
                              if unknown else f"{p!r} is not in the selection (add it to "
@@ -169,7 +168,7 @@ def cmd_run(args, out):
     table.write(f"\n{len(results)} claims: {report.verdict_counts(results)} "
                 f"({time.time() - t0:.1f} s)\n")
     for r in results:
-        if any(fnmatch.fnmatchcase(r.claim.id, p) for p in explain):
+        if any(claims.matches(r.claim.id, p) for p in explain):
             table.write("\n" + report.explain(r) + "\n")
     if args.json:
         doc = report.results_document(results, selection, ["verify"] + sys.argv[1:],
