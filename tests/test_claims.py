@@ -616,3 +616,13 @@ def test_a_not_applicable_step_keeps_a_claim_from_holding(registry):
     out = {r.claim.id: r for r in claims.run_claims([step, cond, top, other], FakeWorkspace())}
     assert out["top"].verdict is I and "step (not_applicable)" in out["top"].reason
     assert out["other"].verdict is H
+
+
+def test_holding_beside_not_applicable_cases_says_where_it_does_not_apply():
+    cases = [_case(1.0, 2.0, H), Case("nospan", None, None, None, None, NA,
+                                      extra={"reason": "no spanning tree"})]
+    r = claims.summarize_cases(fake_claim("a"), cases, Rigor.NUMERICAL, "m", "c", DEFAULT,
+                               "fine")
+    assert r.verdict is H
+    assert r.reason == ("fine; not applicable on 1 case(s), first at graph=nospan: "
+                        "no spanning tree")

@@ -420,6 +420,11 @@ def summarize_cases(claim_, cases, rigor, method, coverage, tol, holds_reason,
         reason = _first_reason(cases, "not applicable")
     else:
         reason = holds_reason
+        left_out = [c for c in cases if c.verdict is Verdict.NOT_APPLICABLE]
+        if left_out:
+            # holding where the hypotheses hold; say where they do not
+            reason = (f"{reason}; not applicable on {len(left_out)} case(s), first at "
+                      f"{_where(left_out[0])}: {left_out[0].extra.get('reason', '')}")
     return Result(claim_, verdict, rigor, reason, coverage=coverage, method=method,
                   margin=margin, margin_kind=margin_kind, tolerance=tol.as_dict(),
                   cases=cases, witness=witness, details=details or {})
