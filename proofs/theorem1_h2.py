@@ -83,6 +83,17 @@ def t3_case(ws, graph, which, rho):
     return case
 
 
+def _t3_case_or_failure(ws, graph, which, rho):
+    """t3_case, or an inconclusive case naming the failure (a rung outside the selection is
+    then dropped as a search failure, not taken as evidence either way)."""
+    try:
+        return t3_case(ws, graph, which, rho)
+    except VerifyError as exc:
+        origin = "user" if rho in ws.selection.rhos else "search"
+        return Case(graph.name, rho, None, None, None, Verdict.INCONCLUSIVE,
+                    extra={"reason": str(exc), "origin": origin})
+
+
 def _t3_structural(ws, graph, which):
     Bin, factor, C, K = _t3_parts(ws, graph, which)
     c = factor * asymptotics.agent_limit_coefficient(ws.model.B, ws.P().X, Bin)
@@ -100,14 +111,15 @@ def _t3_result(ws, cid, which):
             cases.append(not_applicable_case(graph, None, failing))
             continue
         structural[graph.name] = _t3_structural(ws, graph, which)
-        mine = [t3_case(ws, graph, which, rho) for rho in grid(ws, SEARCH_RHO)]
+        mine = [_t3_case_or_failure(ws, graph, which, rho) for rho in grid(ws, SEARCH_RHO)]
         cases.extend(mine)
-        groups[(graph.name, "network")] = list(mine)
+        groups[(graph.name, "network")] = [c for c in mine if c.lhs is not None]
     by_name = {g.name: g for g in ws.graphs}
     decisions = decide_tails(cases, groups, 1.0,
                              lambda key, rho: t3_case(ws, by_name[key[0]], which, rho),
                              lambda key: structural[key[0]])
     cases.extend(tail_verdict_cases(decisions))
+    cases, failures = drop_search_failures(cases)
     corrected_tail = {g: {"limit_ratio": s["corrected_limit_ratio"],
                           "holds": s["corrected_limit_ratio"] < 1 - tail.RATIO_MARGIN}
                       for g, s in structural.items()}
@@ -120,6 +132,7 @@ def _t3_result(ws, cid, which):
     details = {"worst_ratio": worst_ratio(cases),
                "decay_exponent": agent_fit.exponent if agent_fit else None,
                "tail": tail_summary(decisions), "structural": structural,
+               "search_failures": failures,
                "searched_beyond": searched_beyond(ws, decisions),
                "corrected_statement": statement, "corrected_tail": corrected_tail,
                "corrected_holds_on_every_case": corrected_ok}

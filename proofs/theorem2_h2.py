@@ -64,7 +64,8 @@ def tweinf_case(ws, graph, rho, spec, scale=1.0, network=True):
             agree = net.lower * (1 - w) <= hi and lo <= net.upper * (1 + w)
             case.extra["network_size"] = {"lower": net.lower, "upper": net.upper,
                                           "agrees_with_factorization": bool(agree)}
-            if not agree and case.verdict is Verdict.HOLDS:
+            if not agree and case.verdict in (Verdict.HOLDS, Verdict.VIOLATED):
+                # two methods that disagree decide nothing, either way
                 case.verdict = Verdict.INCONCLUSIVE
                 case.extra["reason"] = (f"network-size H-infinity [{net.lower:.6g}, "
                                         f"{net.upper:.6g}] disagrees with the factorization "

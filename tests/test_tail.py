@@ -596,7 +596,7 @@ def test_limit_records_its_evidence():
     assert d["argument"].endswith("(last value 0.500001 at rho = 1e+06)")
     d = tail.decide_limit(series(lambda r: 2.0 / np.sqrt(r), tail.ladder(1e6)))
     assert d["verdict"] == "holds" and d["limit"] == 0.0
-    assert d["argument"].startswith("the limit estimate ")
+    assert d["argument"].startswith("the limit estimates ")
     assert d["argument"].endswith("over rho = 100000..1e+06")
 
 
@@ -620,7 +620,8 @@ def _geometric_tail(limit_fraction, q, top=0.5):
 
 
 @pytest.mark.parametrize("fraction, verdict", [(0.0102, "violated"), (0.0098, "holds")])
-def test_limit_zero_band_on_a_flat_series(fraction, verdict):
+def test_limit_zero_band_on_a_flat_series(fraction, verdict, monkeypatch):
+    monkeypatch.setattr(tail, "PLATEAU_FLATNESS", 0.1)   # this test is about the zero band
     d = tail.decide_limit(_geometric_tail(fraction, 0.96))
     assert d["change_over_last_decade"] <= tail.PLATEAU_FLATNESS
     assert d["verdict"] == verdict
@@ -633,10 +634,10 @@ def test_limit_zero_band_on_a_decaying_series(B, verdict):
     assert d["verdict"] == verdict
 
 
-@pytest.mark.parametrize("c, verdict", [(5700.0, "inconclusive"), (5500.0, "violated"),
-                                        (3000.0, "violated")])
+@pytest.mark.parametrize("c, verdict", [(570.0, "inconclusive"), (550.0, "violated"),
+                                        (300.0, "violated")])
 def test_plateau_flatness_threshold(c, verdict):
-    # 0.5 + c / rho changes by 0.1014 (c = 5700) or 0.0979 (c = 5500) over the last decade
+    # 0.5 + c / rho changes by 0.0101 (c = 570) or 0.0098 (c = 550) over the last decade
     assert tail.decide_limit(series(lambda r: 0.5 + c / r, tail.ladder(1e6)))["verdict"] \
         == verdict
 
@@ -651,12 +652,23 @@ def test_plateau_flatness_edge_counts_as_flat(monkeypatch):
 def test_the_last_decade_of_the_limit_decision():
     t = 1e6 / 10 ** 1.0 * (1 - 1e-12)
     # the point exactly at the decade's edge counts (it is far from flat)
-    d = tail.decide_limit([(1e3, 5.0), (t, 2.0), (3e5, 1.02), (5e5, 1.005), (1e6, 1.001)])
+    d = tail.decide_limit([(1e3, 5.0), (10 ** 4.5, 3.0), (t, 2.0), (10 ** 5.5, 1.02),
+                           (1e6, 1.001)])
     assert d["verdict"] == "inconclusive" and d["change_over_last_decade"] > 0.9
-    # a point just below a decade under the top does not
-    pts = [(1e3, 1.5), (9.5e4, 0.7), (2e5, 0.505), (4e5, 0.5025), (6e5, 0.5 + 1e3 / 6e5),
-           (1e6, 0.501)]
+    # what comes before the last decade does not: a steep start, then a flat plateau
+    pts = series(lambda r: 0.5 + 1e-3 / r, tail.ladder(1e6))
+    pts[:4] = [(r, 50.0 / (k + 1)) for k, (r, _) in enumerate(pts[:4])]
     assert tail.decide_limit(pts)["verdict"] == "violated"
+
+
+def test_unequally_spaced_last_points_are_not_extrapolated():
+    """A rung that could not be computed leaves a gap: Aitken's extrapolation is not applied
+    (rho^-0.04 with the 1e5 rung missing would otherwise look like a positive limit)."""
+    pts = [p for p in series(lambda r: r ** -0.04, tail.ladder(1e6)) if p[0] != 1e5]
+    d = tail.decide_limit(pts)
+    assert d["verdict"] == "inconclusive" and "not equally spaced" in d["argument"]
+    assert tail.decide_limit(series(lambda r: 1 / np.sqrt(np.log(r + 2)),
+                                    tail.ladder(1e6)))["verdict"] == "inconclusive"
 
 
 def test_the_last_decade_follows_window_decades(monkeypatch):
@@ -668,7 +680,7 @@ def test_the_last_decade_follows_window_decades(monkeypatch):
 
 def test_a_positive_limit_must_clear_the_spread():
     # Aitken's estimates 1 and -8 on a flat series: their spread swamps any limit
-    pts = [(1e3, 1.0), (1e4, 1.0), (10 ** 4.5, 1.03), (1e5, 1.0601)]
+    pts = [(10 ** 3.5, 1.0), (1e4, 1.0), (10 ** 4.5, 1.03), (1e5, 1.0601)]
     d = tail.decide_limit(pts)
     assert d["verdict"] == "inconclusive"
     assert d["argument"].endswith(f"decay fit {tail.fit_power_law(pts).to_dict()}")
@@ -692,3 +704,32 @@ def test_decay_needs_an_error_bar_excluding_zero(monkeypatch, exponent, error, v
     halving = [(r, 2.0 ** -k) for k, r in enumerate(tail.ladder(1e6))]
     d = tail.decide_limit(halving)
     assert d["verdict"] == verdict and d["fit"] == fake.to_dict()
+
+
+def test_a_slowly_growing_ratio_within_the_resolution_is_not_held():
+    """lhs = 0.5 rho^-0.985 against 1 / rho: the rates agree within EXPONENT_TOL, but the ratio
+    still grows (like rho^0.015) and crosses 1 near rho = 1e20: not 'holds'."""
+    pts = series(lambda r: 0.5 * r ** -0.985, tail.ladder(1e6))
+    d = tail.predict(pts, _ratios(pts, 1.0, 1.0), 1.0)
+    assert d.kind == "ratio_constant" and d.verdict_hint == "inconclusive"
+    assert 1e19 < d.crossing_rho < 1e21
+    # a ratio that does not grow (rates equal to rounding) still holds
+    pts = series(lambda r: 0.5 / r, tail.ladder(1e6))
+    assert tail.predict(pts, _ratios(pts, 1.0, 1.0), 1.0).verdict_hint == "holds"
+
+
+def test_a_rung_the_claim_could_not_evaluate_stops_the_extension():
+    """case_at may catch its own failure and return a case without a value: the ladder must
+    not be extended from it again and again (it once looped forever)."""
+    calls = []
+
+    def case_at(rho):
+        calls.append(rho)
+        return Case("g", rho, None, None, 1.0 / rho, Verdict.INCONCLUSIVE,
+                    extra={"reason": "no admissible delta"})
+
+    zigzag = lambda r: r ** -0.5 * (1.5 if round(2 * np.log10(r)) % 2 else 1.0)  # noqa: E731
+    cases = [Case("g", r, None, zigzag(r), 1e9 / r, Verdict.HOLDS) for r in tail.ladder(1e6)]
+    d = tail.search_tail(case_at, cases, 1.0)
+    assert len(calls) == 1 and d.kind == "unsettled" and d.verdict_hint == "inconclusive"
+    assert "no admissible delta" in d.argument

@@ -331,10 +331,10 @@ def test_almost_decays_like_rho_to_minus_one_half(ws):
     case, = res.cases
     assert case.extra["decay_exponent"] == pytest.approx(0.5, abs=0.02)
     assert case.extra["limit"]["verdict"] == "holds"
-    # negative control: the same series on top of a plateau (100 times its last value,
-    # so flat over the last decade) must come out violated
+    # negative control: the same series on top of a plateau (1000 times its last value,
+    # so flat to 1 % over the last decade) must come out violated
     series = theorem2_h2.auto_series(ws, ws.graphs[0])[0]
-    flat = [(r, v + 100 * series[-1][1]) for r, v in series]
+    flat = [(r, v + 1000 * series[-1][1]) for r, v in series]
     assert theorem2_h2.almost_case(ws, ws.graphs[0], flat).verdict is Verdict.VIOLATED
 
 

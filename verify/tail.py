@@ -66,8 +66,10 @@ STRUCTURAL_REL_TOL = 0.02
 #: A limit estimate below this fraction of the last value (plus its error) counts as 0.
 LIMIT_ZERO_REL = 0.01
 #: A positive limit is read off only from a series that changed by at most this fraction of
-#: its last value over the last decade (already on its plateau).
-PLATEAU_FLATNESS = 0.1
+#: its last value over the last decade (already on its plateau). No finite ladder tells a
+#: very slowly varying decay (log(rho)^-a with a small a) from a plateau: such series are
+#: reported violated only when flat to this 1 % per decade, inconclusive otherwise.
+PLATEAU_FLATNESS = 0.01
 
 
 def constants():
@@ -231,6 +233,17 @@ def predict(points, ratios, bound_exponent, structural=None):
         return TailDecision("ratio_decays", "holds",
                             f"{rate}: the ratio decays like rho^{growth:.3g} from rho = "
                             f"{fit.window[0]:g} on", **base)
+    # Equal rates within the resolution: a ratio that still grows, however slowly, crosses
+    # 1 eventually, so "holds" needs the rate not to grow (growth <= 0 as estimated, or an
+    # exact structural exponent equal to the bound's) and the ratio below 1 by a margin.
+    exact = structural is not None and sdict["confirmed"] and growth == 0
+    if growth > 0 and not exact:
+        crossing = top[0] * (1 / r_top) ** (1 / growth) if r_top < 1 else top[0]
+        return TailDecision("ratio_constant", "inconclusive",
+                            f"{rate}: the rates agree within {band:g}, but the estimated ratio "
+                            f"still grows like rho^{growth:.2g} (ratio {r_top:.4g} at rho = "
+                            f"{top[0]:g}; it would reach 1 near rho = {crossing:.3g}): "
+                            "not decided", limit_ratio=r_top, crossing_rho=crossing, **base)
     ok = r_top < 1 - RATIO_MARGIN
     return TailDecision("ratio_constant", "holds" if ok else "inconclusive",
                         f"{rate}: both decay at the same rate; the ratio tends to about "
@@ -273,6 +286,10 @@ def search_tail(case_at, cases, bound_exponent, structural=None, rho_limit=RHO_L
             case = case_at(rho)
         except VerifyError as exc:
             return None, str(exc)
+        if case.lhs is None or not case.rhs:
+            # a case the claim could not evaluate (it caught its own failure): no evidence,
+            # and the ladder must not be extended from it again
+            return None, case.extra.get("reason") or f"rho = {rho:.3g} could not be evaluated"
         cases.append(case)
         extra.append(rho)
         return case, None
@@ -339,6 +356,14 @@ def decide_limit(points):
     pts = sorted((float(r), float(v)) for r, v in points if v is not None and np.isfinite(v))
     if len(pts) < 4:
         return {"verdict": "inconclusive", "argument": "fewer than four points"}
+    rungs = [r for r, _ in pts[-4:]]
+    steps = [b / a for a, b in zip(rungs, rungs[1:])]
+    if any(abs(q / steps[0] - 1) > 1e-9 for q in steps):
+        # Aitken's extrapolation assumes equally spaced rungs of a geometric ladder: a rung
+        # that could not be computed breaks it
+        return {"verdict": "inconclusive", "argument": (
+            "the last four points are not equally spaced rungs of the ladder (some could not "
+            f"be computed): rho = {', '.join(format(r, 'g') for r in rungs)}")}
     h = [v for _, v in pts[-4:]]
     if min(h) <= 0:
         zero = all(v == 0 for v in h[-2:])
@@ -352,7 +377,6 @@ def decide_limit(points):
         out.update(verdict="inconclusive", argument="Aitken's extrapolation is undefined")
         return out
     spread = abs(a2 - a1)
-    zero_band = spread + LIMIT_ZERO_REL * h[-1]
     decade = [v for r, v in pts if r >= pts[-1][0] / 10 ** WINDOW_DECADES * (1 - 1e-12)]
     change = abs(decade[0] - h[-1]) / h[-1]
     out["change_over_last_decade"] = change
@@ -362,9 +386,12 @@ def decide_limit(points):
         out.update(verdict="violated", limit=a2, argument=(
             f"the series tends to a positive limit: Aitken's estimates {a1:.6g}, {a2:.6g} "
             f"(last value {h[-1]:.6g} at rho = {pts[-1][0]:g})"))
-    elif abs(a2) <= zero_band and fit is not None and fit.exponent - fit.error > 0:
+    elif (max(abs(a1), abs(a2)) <= LIMIT_ZERO_REL * h[-1] and fit is not None
+          and fit.exponent - fit.error > 0):
+        # both estimates near 0, not merely a spread so wide that 0 is inside it
         out.update(verdict="holds", limit=0.0, argument=(
-            f"the limit estimate {a2:.3g} is 0 within {zero_band:.2g} and the series decays "
+            f"the limit estimates {a1:.3g}, {a2:.3g} are 0 within "
+            f"{LIMIT_ZERO_REL * h[-1]:.2g} and the series decays "
             f"like rho^-{fit.exponent:.4g} (error bar {fit.error:.2g}, excluding 0) over "
             f"rho = {fit.window[0]:g}..{fit.window[1]:g}"))
     else:
