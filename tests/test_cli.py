@@ -213,3 +213,10 @@ def test_a_users_rho_list_extended_by_the_search_is_marked(capsys):
     assert row.startswith("thm1.h2_T3_B*")
     assert "searched beyond the selection's rho: up to rho = 1e+06" in text
     assert "the rate argument" in text                 # --explain prints the coverage
+
+
+def test_norms_refuses_claims_it_would_ignore(capsys):
+    code, _ = run_cli("norms", "--graph", "path:3", "--rho", "4", "--claims", "thm1.*")
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --claims: not used by 'verify norms'") and err.count("\n") == 1

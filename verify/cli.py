@@ -180,6 +180,10 @@ def cmd_run(args, out):
 def cmd_norms(args, out):
     from verify.records import SCHEMA, norms_record
 
+    if args.claims and args.claims.strip(" ,"):
+        # accepted by the shared selection flags, but norms select no claims: say so
+        raise InputError("--claims", "not used by 'verify norms' (it computes the norms of "
+                         "the selection; pick claims with 'verify run --claims')")
     if args.json is not None:
         report.check_output_path(args.json, "--json")
     selection = selection_from(args)
