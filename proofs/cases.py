@@ -111,6 +111,28 @@ def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=N
     return case, pair
 
 
+def output_key(case):
+    """The output a final-bound case is about: "x-bar" or "pair" (final_bound_cases)."""
+    return "x-bar" if case.extra["output"].startswith("x-bar") else "pair"
+
+
+def output_case_at(ws, pair_at):
+    """``case_at(key, rho)`` for decide_tails from ``pair_at(graph, rho)``, a builder of the
+    (x-bar, pair) cases of a final bound: the case of the key's graph and output."""
+    by_name = {g.name: g for g in ws.graphs}
+    return lambda key, rho: next(c for c in pair_at(by_name[key[0]], rho)
+                                 if output_key(c) == key[1])
+
+
+def search_failure_case(ws, graph, rho, exc, rhs=None):
+    """The inconclusive case of a rung whose numerics failed; its origin says whether the rho
+    was the user's (it stays evidence-less but counted) or the search's (drop_search_failures
+    then records it instead)."""
+    origin = "user" if rho in ws.selection.rhos else "search"
+    return Case(graph.name, rho, None, None, rhs, Verdict.INCONCLUSIVE,
+                extra={"reason": str(exc), "origin": origin})
+
+
 # ---------------------------------------------------------------------------------------------
 # the tail
 

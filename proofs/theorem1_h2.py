@@ -13,7 +13,8 @@ import numpy as np
 
 from proofs.cases import (FINAL_BOUND_REL_ERROR, SEARCH_RHO, all_corrected_hold, bound_case,
                           decide_tails, drop_search_failures, final_bound_cases, fmt_exponent,
-                          grid, hypotheses, largest_growth, not_applicable_case, result,
+                          grid, hypotheses, largest_growth, not_applicable_case,
+                          output_case_at, output_key, result, search_failure_case,
                           searched_beyond, tail_coverage, tail_summary, tail_verdict_cases,
                           worst_ratio)
 from proofs.theorem1 import graph_free_argument
@@ -84,14 +85,12 @@ def t3_case(ws, graph, which, rho):
 
 
 def _t3_case_or_failure(ws, graph, which, rho):
-    """t3_case, or an inconclusive case naming the failure (a rung outside the selection is
-    then dropped as a search failure, not taken as evidence either way)."""
+    """t3_case, or the case of its failure (a rung outside the selection is then dropped as
+    a search failure, not taken as evidence either way)."""
     try:
         return t3_case(ws, graph, which, rho)
     except VerifyError as exc:
-        origin = "user" if rho in ws.selection.rhos else "search"
-        return Case(graph.name, rho, None, None, None, Verdict.INCONCLUSIVE,
-                    extra={"reason": str(exc), "origin": origin})
+        return search_failure_case(ws, graph, rho, exc)
 
 
 def _t3_structural(ws, graph, which):
@@ -124,9 +123,8 @@ def _t3_result(ws, cid, which):
                           "holds": s["corrected_limit_ratio"] < 1 - tail.RATIO_MARGIN}
                       for g, s in structural.items()}
     corrected_ok = all_corrected_hold(cases) and all(v["holds"] for v in corrected_tail.values())
-    exponents = [c.extra["agent_norm"] for c in cases if "agent_norm" in c.extra]
     agent_fit = tail.fit_power_law([(c.rho, c.extra["agent_norm"]) for c in cases
-                                    if "agent_norm" in c.extra]) if exponents else None
+                                    if "agent_norm" in c.extra])
     statement = ("||T3^-1 (Pi kron BX)||_H2^2 < (N-1) ||Pi||^2 ||X||^2 tr(P^-1) / rho"
                  if which == "PiBX" else "||T3^-1 (I kron B)||_H2^2 < (N-1) tr(P^-1) / rho")
     details = {"worst_ratio": worst_ratio(cases),
@@ -257,10 +255,6 @@ def bound_M_pair(ws, graph, rho):
                              const["M_corrected"] / np.sqrt(rho), "M", const["M"])
 
 
-def _output_key(case):
-    return "x-bar" if case.extra["output"].startswith("x-bar") else "pair"
-
-
 def _bound_M_cases(ws):
     cases, groups = [], {}
     for graph in ws.graphs:
@@ -273,14 +267,11 @@ def _bound_M_cases(ws):
             try:
                 pair = bound_M_pair(ws, graph, rho)
             except VerifyError as exc:
-                origin = "user" if rho in ws.selection.rhos else "search"
-                cases.append(Case(graph.name, rho, None, None, const["M"] / rho,
-                                  Verdict.INCONCLUSIVE, extra={"reason": str(exc),
-                                                               "origin": origin}))
+                cases.append(search_failure_case(ws, graph, rho, exc, rhs=const["M"] / rho))
                 continue
             cases.extend(pair)
             for c in pair:
-                groups.setdefault((graph.name, _output_key(c)), []).append(c)
+                groups.setdefault((graph.name, output_key(c)), []).append(c)
     return cases, groups
 
 
@@ -299,13 +290,8 @@ def _bound_M_structural(ws, key):
           "thm1.hurwitz_T2"))
 def thm1_bound_M(ws):
     cases, groups = _bound_M_cases(ws)
-    by_name = {g.name: g for g in ws.graphs}
-
-    def case_at(key, rho):
-        return next(c for c in bound_M_pair(ws, by_name[key[0]], rho)
-                    if _output_key(c) == key[1])
-
-    decisions = decide_tails(cases, groups, 1.0, case_at,
+    decisions = decide_tails(cases, groups, 1.0,
+                             output_case_at(ws, lambda g, rho: bound_M_pair(ws, g, rho)),
                              lambda key: _bound_M_structural(ws, key))
     cases.extend(tail_verdict_cases(decisions))
     cases, failures = drop_search_failures(cases)

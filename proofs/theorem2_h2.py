@@ -12,8 +12,8 @@ import numpy as np
 
 from proofs.cases import (NETWORK_SIZE_MAX_N, SEARCH_RHO, all_corrected_hold, bound_case,
                           decide_tails, drop_search_failures, final_bound_cases, fmt_exponent,
-                          largest_growth, searched_beyond, tail_coverage, tail_summary,
-                          tail_verdict_cases)
+                          largest_growth, output_case_at, output_key, searched_beyond,
+                          tail_coverage, tail_summary, tail_verdict_cases)
 from proofs.theorem1_h2 import almost_case
 from proofs.theorem2 import (FACTORIZATION_FACTOR, FACTORIZATION_S, HINF_AGREEMENT,
                              NORM_REL_ERROR, _failure_case, _hyp_not_applicable, _hypotheses,
@@ -188,10 +188,6 @@ def bound_W_pair(ws, graph, rho, spec, origin, scale=1.0):
     return case, pair
 
 
-def _output_key(case):
-    return "x-bar" if case.extra["output"].startswith("x-bar") else "pair"
-
-
 def bound_W_cases(ws, scale=1.0):
     """H2 of x-bar and of the largest pairwise difference against W / rho (``scale``
     multiplies the bound: a negative control), on the selection and the search ladder.
@@ -219,7 +215,7 @@ def bound_W_cases(ws, scale=1.0):
             cases.extend(pair)
             if spec == "auto":
                 for c in pair:
-                    groups.setdefault((graph.name, _output_key(c)), []).append(c)
+                    groups.setdefault((graph.name, output_key(c)), []).append(c)
     return cases, groups
 
 
@@ -270,13 +266,8 @@ def _factorization(ws):
     uses=("thm2.tweinf", "thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2", "thm2.sync"))
 def thm2_bound_W(ws):
     cases, groups = bound_W_cases(ws)
-    by_name = {g.name: g for g in ws.graphs}
-
-    def case_at(key, rho):
-        return next(c for c in bound_W_pair(ws, by_name[key[0]], rho, "auto", "tail")
-                    if _output_key(c) == key[1])
-
-    decisions = decide_tails(cases, groups, 1.0, case_at)
+    decisions = decide_tails(cases, groups, 1.0, output_case_at(
+        ws, lambda g, rho: bound_W_pair(ws, g, rho, "auto", "tail")))
     cases.extend(tail_verdict_cases(decisions))
     cases, failures = drop_search_failures(cases)
     corrected_ok = all_corrected_hold(cases)

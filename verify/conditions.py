@@ -581,21 +581,31 @@ def _decide_deficient(A, E, C, z, letters, data):
     """A normal rank found deficient in float64 (singular values at or under the rank
     tolerance at every sample) is only possibly deficient: settle it exactly (every maximal
     minor of the system matrix vanishes) when the system is small, else undecidable."""
-    name = "min_phase_left_invertible"
     n, w = A.shape[0], E.shape[1]
     lost = (f"the system matrix has normal rank {z['normal_rank']} < n + w = {n + w} to within "
             f"the rank tolerance {z['rank_tolerance']:.1e}")
+    return _settle_exactly(
+        A, E, C, lost,
+        f"(A, E, C, 0) is not left invertible: {lost}; exactly, every maximal minor of the "
+        "system matrix vanishes",
+        f"{lost}, yet exactly it has full column normal rank (left invertible)", letters, data)
+
+
+def _settle_exactly(A, E, C, doubt, deficient, full_rank, letters, data):
+    """What float64 left in doubt (``doubt`` says what), settled on the exact zero polynomial:
+    undecidable when the system is too large for it, not left invertible (``deficient``) when
+    every maximal minor vanishes, else minimum phase decided on its roots (``full_rank``
+    prefixes that reason)."""
+    name = "min_phase_left_invertible"
     poly = _exact_zero_poly(A, E, C)
     if poly is None:
-        return Condition(name, None, f"{lost}: undecidable in float64 (too large for the exact "
+        return Condition(name, None, f"{doubt}: undecidable in float64 (too large for the exact "
                          "test)", letters, data)
     data["exact_zero_poly"] = [str(c) for c in poly]
     if not poly:
         data["rigor"] = "symbolic"
-        return Condition(name, False, f"(A, E, C, 0) is not left invertible: {lost}; exactly, "
-                         "every maximal minor of the system matrix vanishes", letters, data)
-    return _exact_zero_decision(poly, f"{lost}, yet exactly it has full column normal rank "
-                                "(left invertible)", letters, data)
+        return Condition(name, False, deficient, letters, data)
+    return _exact_zero_decision(poly, full_rank, letters, data)
 
 
 def _exact_zero_decision(poly, near, letters, data):
@@ -641,18 +651,11 @@ def _decide_zeros(A, E, C, zeros, band, letters, data):
     if worst.real < -band:
         return Condition(name, True, f"left invertible; every invariant zero has Re < "
                          f"-{band:.1e} (zeros: {listed})", letters, data)
-    poly = _exact_zero_poly(A, E, C)
     near = f"invariant zero at s = {_fmt(worst)} within the band {band:.1e} of the axis"
-    if poly is None:
-        return Condition(name, None, f"{near}: undecidable in float64 (too large for the exact "
-                         "test)", letters, data)
-    data["exact_zero_poly"] = [str(c) for c in poly]
-    if not poly:
-        data["rigor"] = "symbolic"
-        return Condition(name, False, f"{near}; exactly, every maximal minor of the system "
-                         "matrix vanishes: not left invertible for the data as stored", letters,
-                         data)
-    return _exact_zero_decision(poly, near, letters, data)
+    return _settle_exactly(
+        A, E, C, near,
+        f"{near}; exactly, every maximal minor of the system matrix vanishes: not left "
+        "invertible for the data as stored", near, letters, data)
 
 
 # ----------------------------------------------------------------------- (d)/(e) im E in im B

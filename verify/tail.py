@@ -39,6 +39,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from verify.claims import Verdict
 from verify.errors import VerifyError
 
 __all__ = ["PowerLaw", "TailDecision", "fit_power_law", "ladder", "extend_ladder",
@@ -307,11 +308,9 @@ def search_tail(case_at, cases, bound_exponent, structural=None, rho_limit=RHO_L
         if why is not None:
             decision.argument += f"; extending the ladder to rho = {nxt:.3g} failed: {why}"
             break
-    decision.evaluated_rho = extra
+    decision.evaluated_rho = extra   # the same list: the witness search below extends it
     if decision.kind != "ratio_grows":
         return decision
-    from verify.claims import Verdict
-
     bad = [c for c in cases if c.verdict is Verdict.VIOLATED]
     if bad:
         decision.witness_rho = min(bad, key=lambda c: c.rho).rho
@@ -325,13 +324,11 @@ def search_tail(case_at, cases, bound_exponent, structural=None, rho_limit=RHO_L
         case, why = evaluate(rho)
         if case is not None and case.verdict is Verdict.VIOLATED:
             decision.witness_rho = rho
-            decision.evaluated_rho = extra
             return decision
         failures.append(why or f"rho = {rho:.3g}: {case.verdict.value}")
     decision.verdict_hint = "inconclusive"
     decision.argument += ("; no witness could be evaluated past the predicted crossing ("
                           + "; ".join(failures) + ")")
-    decision.evaluated_rho = extra
     return decision
 
 
