@@ -188,8 +188,9 @@ def _now():
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
 
-def results_document(results, selection, command, seed=0, started=None):
-    return {"schema": RESULTS_SCHEMA, "provenance": provenance(command, seed, started),
+def results_document(results, selection, command, started=None):
+    return {"schema": RESULTS_SCHEMA,
+            "provenance": provenance(command, selection.seed, started),
             "inputs": selection.inputs_dict(), "claims": [r.to_dict() for r in results]}
 
 

@@ -39,6 +39,9 @@ class Selection:
     graphs: list
     cases: list
     claim_patterns: list = field(default_factory=list)
+    #: The seed of every random draw a claim makes (Monte Carlo, random initial states);
+    #: recorded in the provenance so that a run can be repeated draw for draw.
+    seed: int = 0
 
     @property
     def rhos(self):
@@ -61,7 +64,8 @@ class Selection:
                 "rho": self.rhos,
                 "cases": [{"rho": c.rho, "delta": c.delta, "origin": c.origin}
                           for c in self.cases],
-                "delta": deltas[0] if len(deltas) == 1 else deltas}
+                "delta": deltas[0] if len(deltas) == 1 else deltas,
+                "claims": list(self.claim_patterns), "seed": self.seed}
 
 
 def parse_rho_list(text):
