@@ -91,6 +91,7 @@ def save_figure(fig, outdir, name, section, title, caption, data=None):
         fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=f".{fmt}.tmp", dir=outdir)
         os.close(fd)
         try:
+            os.chmod(tmp, readable_mode())
             fig.savefig(tmp, format=fmt, dpi=PNG_DPI, metadata=_metadata(fmt))
             os.replace(tmp, target)
         except BaseException:
@@ -98,6 +99,14 @@ def save_figure(fig, outdir, name, section, title, caption, data=None):
             raise
         files[fmt] = target
     return FigureRecord(name, section, title, caption, files, dict(data or {}))
+
+
+def readable_mode():
+    """The mode a plain ``open(path, "w")`` would give (0o666 less the umask): mkstemp makes
+    its files private (0o600), which a report meant to be shared must not keep."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
 
 
 def _metadata(fmt):

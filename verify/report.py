@@ -16,6 +16,7 @@ from pathlib import Path
 
 import verify
 from verify.errors import InputError
+from verify.figure_files import readable_mode
 
 RESULTS_SCHEMA = "verify.results/1"
 PACKAGES = ("numpy", "scipy", "sympy", "cvxpy", "clarabel", "casadi", "matplotlib",
@@ -83,6 +84,7 @@ def write_atomic(path, text):
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
+        os.chmod(tmp, readable_mode())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
