@@ -14,6 +14,8 @@ from pathlib import Path
 
 import matplotlib
 
+from verify.report import readable_mode
+
 matplotlib.use("Agg")  # figures are files: never ask for a display
 
 __all__ = ["FigureRecord", "save_figure", "FORMATS", "new_figure"]
@@ -99,14 +101,6 @@ def save_figure(fig, outdir, name, section, title, caption, data=None):
             raise
         files[fmt] = target
     return FigureRecord(name, section, title, caption, files, dict(data or {}))
-
-
-def readable_mode():
-    """The mode a plain ``open(path, "w")`` would give (0o666 less the umask): mkstemp makes
-    its files private (0o600), which a report meant to be shared must not keep."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
 
 
 def _metadata(fmt):

@@ -16,7 +16,6 @@ from pathlib import Path
 
 import verify
 from verify.errors import InputError
-from verify.figure_files import readable_mode
 
 RESULTS_SCHEMA = "verify.results/1"
 PACKAGES = ("numpy", "scipy", "sympy", "cvxpy", "clarabel", "casadi", "matplotlib",
@@ -60,6 +59,14 @@ def check_output_path(path, flag="--json"):
                          f"{exc.strerror or type(exc).__name__}") from None
     os.close(fd)
     Path(probe).unlink(missing_ok=True)
+
+
+def readable_mode():
+    """The mode a plain ``open(path, "w")`` would give (0o666 less the umask): mkstemp makes
+    its files private (0o600), which a report meant to be shared must not keep."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
 
 
 def write_atomic(path, text):
