@@ -1,4 +1,34 @@
 """verify: computational verification of the claims of the scale-free H2 almost
-synchronization paper (Liu, Saberi, Stoorvogel, Nojavanzadeh)."""
+synchronization paper (Liu, Saberi, Stoorvogel, Nojavanzadeh).
+
+The Python interface (:mod:`verify.api`) is available from the package itself::
+
+    import verify
+    run = verify.run(graphs=["paper-N3"], rho=[4, 10])
+    verify.make_report(run, out="report")
+
+``load_model``, ``load_graph``, ``selection``, ``run``, ``compute_norms``,
+``design_for_target``, ``make_report`` and ``reproduce_baseline`` are imported on first use,
+so that ``import verify`` stays light. (They are not called ``norms``, ``report``, ...:
+those are the modules doing the work, and a package attribute cannot share a submodule's
+name.)
+"""
 
 __version__ = "0.1.0"
+
+_API = ("load_model", "load_graph", "selection", "run", "compute_norms", "design_for_target",
+        "make_report", "reproduce_baseline", "RunResult", "NormsResult", "DesignReport",
+        "ReportResult")
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name):
+    if name in _API:
+        from verify import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'verify' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_API))

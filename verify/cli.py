@@ -4,19 +4,19 @@ Exit codes: run -- 0 every claim holds (not_applicable ignored), 1 at least one 
 3 none violated but at least one inconclusive, 4 the toolkit itself failed (a claim
 reported ``internal error: ...``, or an unexpected exception outside the claims, printed as
 one line ``error: internal error: <Type>: <message>``); 2 bad input or usage, as one line
-``error: ...`` on standard error and no traceback. Output paths are checked before any
-work.
+``error: ...`` on standard error and no traceback. report -- as run. reproduce -- 0 the
+re-run matches the baseline, 1 it differs, 2 bad input. design -- 0 done (the table says
+where a target is not met), 2 bad input. Output paths are checked before any work.
+
+Every command is a thin layer over :mod:`verify.api`.
 """
 
 import argparse
 import sys
-import time
 
 import verify
 from verify import claims, report
 from verify.errors import InputError, VerifyError
-from verify.workspace import (Selection, Workspace, default_cases, parse_delta,
-                              parse_rho_list)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -51,6 +51,10 @@ def _selection_flags(p):
     p.add_argument("--delta", help="a number or 'auto' (default: 0.0004 for the paper's rho, "
                    "auto otherwise)")
     p.add_argument("--claims", help="comma-separated globs on claim ids, e.g. 'thm1.*,cond.*'")
+    p.add_argument("--seed", default="0", help="seed of every random draw (Monte Carlo, "
+                   "initial states; default 0)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar (there is none anyway off a terminal or in CI)")
 
 
 def build_parser():
@@ -73,31 +77,58 @@ def build_parser():
     nrm.add_argument("--protocol", choices=["full", "partial"], action="append",
                      help="full or partial (repeatable; default: both)")
     nrm.add_argument("--json", metavar="PATH", help="write the records ('-': stdout)")
+    rep = sub.add_parser("report", help="run the claims and write a report folder "
+                         "(results.json, report.md, report.html, claims.tex, figures/)")
+    _selection_flags(rep)
+    rep.add_argument("--out", metavar="DIR", required=True, help="the report folder: new, "
+                     "empty, or an older report (replaced as a whole)")
+    rep.add_argument("--gamma", default=",".join(f"{g:g}" for g in _report_gamma()),
+                     help="targets G of the report's design table (comma separated; "
+                     "default %(default)s; 'none' leaves it out)")
+    rep.add_argument("-v", "--verbose", action="store_true",
+                     help="print the reasons in full in the table")
+    rpr = sub.add_parser("reproduce", help="re-run what a results.json recorded and compare "
+                         "verdicts and values within the recorded tolerances")
+    rpr.add_argument("--baseline", metavar="FILE", required=True,
+                     help="a results.json (verify run --json, or a report's)")
+    rpr.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    des = sub.add_parser("design", help="the smallest rho (and delta) with true H2 < G, "
+                         "beside what the paper's bound prescribes")
+    _selection_flags(des)
+    des.add_argument("--gamma", metavar="G", required=True,
+                     help="target H2 norm(s) G > 0 (comma separated)")
+    des.add_argument("--protocol", choices=["full", "partial"], action="append",
+                     help="full or partial (repeatable; default: both)")
+    des.add_argument("--json", metavar="PATH", help="write the design results ('-': stdout)")
     return parser
+
+
+def _report_gamma():
+    from verify.api import DEFAULT_REPORT_GAMMA
+
+    return DEFAULT_REPORT_GAMMA
+
+
+#: The command-line flag of each keyword of :func:`verify.api.selection` (errors name flags).
+_FLAG_OF = {"claims": "--claims", "seed": "--seed", "delta": "--delta", "graphs": "--graph",
+            "model": "--model", "rho": "--rho"}
 
 
 def selection_from(args):
     """A Selection from the shared flags (raises InputError on bad input)."""
-    from verify.graph import builtin_graph, load_graph
-    from verify.model import load_model
+    from verify import api
 
-    model = load_model(args.model)
-    specs = list(args.graph) if args.graph else ["paper-N3", "paper-N20"]
-    graphs = distinct_graphs([load_graph(g) if args.graph else builtin_graph(g)
-                              for g in specs], specs)
-    rhos = parse_rho_list(args.rho) if args.rho is not None else None
-    delta = parse_delta(args.delta)
-    patterns = []
-    if args.claims is not None:
-        patterns = [p.strip() for p in args.claims.split(",") if p.strip()]
-        if not patterns:
-            raise InputError("--claims", "expected at least one pattern, got "
-                             f"{args.claims!r} (omit --claims to run every claim)")
-        unknown = claims.unknown_patterns(patterns)
-        if unknown:
-            raise InputError("--claims", f"no claim id matches {unknown[0]!r} "
-                             "(see 'verify list')")
-    return Selection(model, graphs, default_cases(rhos, delta), patterns)
+    try:
+        seed = int(args.seed)
+    except ValueError:
+        raise InputError("--seed", f"expected an integer >= 0, got {args.seed!r}") from None
+    try:
+        return api.selection(model=args.model, graphs=args.graph, rho=args.rho,
+                             delta=args.delta, claims=args.claims, seed=seed)
+    except InputError as exc:
+        if exc.field in _FLAG_OF:
+            raise InputError(_FLAG_OF[exc.field], exc.expected) from None
+        raise
 
 
 def distinct_graphs(graphs, specs):
@@ -148,37 +179,87 @@ def cmd_list(args, out):
     return 0
 
 
+def _print_table(run_selected, table, verbose, quiet):
+    """Run the claims, printing a row as each is decided (above the progress bar)."""
+    from verify import progress
+
+    table.write(report.table_header() + "\n")
+    run = run_selected(on_result=lambda r: progress.write(
+        report.format_row(r, verbose=verbose) + "\n", table), quiet=quiet)
+    for note in report.table_notes(run.results, verbose=verbose):
+        table.write(note + "\n")
+    table.write(f"\n{len(run.results)} claims: {report.verdict_counts(run.results)} "
+                f"({run.seconds:.1f} s)\n")
+    return run
+
+
+def _command():
+    return ["verify"] + sys.argv[1:]
+
+
 def cmd_run(args, out):
+    from verify import api
+
     if args.json is not None:
         report.check_output_path(args.json, "--json")
     explain = explain_patterns(args)
     selection = selection_from(args)
-    selected = claims.select(selection.claim_patterns)
-    _check_explain(explain, selected)
-    ws = Workspace(selection)
-    started = report._now()
+    _check_explain(explain, claims.select(selection.claim_patterns))
     table = sys.stderr if args.json == "-" else out
-    table.write(report.table_header() + "\n")
-    t0 = time.time()
-    results = claims.run_claims(
-        selected, ws, on_result=lambda r: (
-            table.write(report.format_row(r, verbose=args.verbose) + "\n"), table.flush()))
-    for note in report.table_notes(results, verbose=args.verbose):
-        table.write(note + "\n")
-    table.write(f"\n{len(results)} claims: {report.verdict_counts(results)} "
-                f"({time.time() - t0:.1f} s)\n")
-    for r in results:
+    run = _print_table(lambda **kw: api.run(selection, command=_command(), **kw), table,
+                       args.verbose, args.quiet)
+    for r in run.results:
         if any(claims.matches(r.claim.id, p) for p in explain):
             table.write("\n" + report.explain(r) + "\n")
     if args.json:
-        doc = report.results_document(results, selection, ["verify"] + sys.argv[1:],
-                                      started=started)
+        report.write_atomic(args.json, run.to_json())
+    return run.exit_code
+
+
+def cmd_report(args, out):
+    from verify import api, report_doc
+
+    report_doc.check_report_dir(args.out)
+    gammas = [] if args.gamma.strip().lower() == "none" else api._gammas(args.gamma)
+    selection = selection_from(args)
+    run = _print_table(lambda **kw: api.run(selection, command=_command(), **kw), out,
+                       args.verbose, args.quiet)
+    rep = api.make_report(run, out=args.out, gamma=gammas, quiet=args.quiet)
+    out.write(f"\nreport written to {rep.out}/: "
+              f"{', '.join(report_doc.REPORT_FILES)} and {len(rep.content.figures)} figures "
+              "in figures/ (PNG and SVG)\n")
+    return rep.exit_code
+
+
+def cmd_reproduce(args, out):
+    from verify import api
+
+    return api.reproduce_baseline(args.baseline, out=out, err=sys.stderr, quiet=args.quiet)
+
+
+def cmd_design(args, out):
+    from verify import api
+
+    if args.json is not None:
+        report.check_output_path(args.json, "--json")
+    gammas = api._gammas(args.gamma)
+    if args.claims and args.claims.strip(" ,"):
+        raise InputError("--claims", "not used by 'verify design' (it selects no claims)")
+    selection = selection_from(args)
+    result = api.design_for_target(gammas, selection,
+                                   protocols=tuple(args.protocol or ("full", "partial")))
+    if args.json:
+        doc = result.to_dict()
+        doc["provenance"] = report.provenance(_command(), selection.seed)
         report.write_atomic(args.json, report.to_json(doc))
-    return claims.exit_code(results)
+        if args.json == "-":
+            return 0
+    out.write(result.table() + "\n")
+    return 0
 
 
 def cmd_norms(args, out):
-    from verify.records import SCHEMA, norms_record
+    from verify import api
 
     if args.claims and args.claims.strip(" ,"):
         # accepted by the shared selection flags, but norms select no claims: say so
@@ -187,23 +268,15 @@ def cmd_norms(args, out):
     if args.json is not None:
         report.check_output_path(args.json, "--json")
     selection = selection_from(args)
-    ws = Workspace(selection)
-    protocols = args.protocol or ["full", "partial"]
-    records = []
-    for protocol in protocols:
-        specs = selection.cases if protocol == "partial" else selection.rho_cases()
-        for graph in selection.graphs:
-            for spec in specs:
-                records.append(norms_record(ws, protocol, graph, spec))
+    result = api.compute_norms(selection, protocols=args.protocol or ["full", "partial"],
+                               quiet=args.quiet, command=_command())
     if args.json:
-        doc = {"schema": SCHEMA, "provenance": report.provenance(["verify"] + sys.argv[1:]),
-               "inputs": selection.inputs_dict(), "records": records}
-        report.write_atomic(args.json, report.to_json(doc))
+        report.write_atomic(args.json, report.to_json(result.to_dict()))
         if args.json == "-":
             return 0
     out.write(f"{'protocol':<8} {'graph':<12} {'rho':>8} {'delta':>10} {'h2_xbar':>12} "
               f"{'h2_pair_max':>12} {'pair':>8}  status\n")
-    for r in records:
+    for r in result.records:
         delta = f"{r['delta']:.4g}" if r.get("delta") else "-"
         h2 = f"{r['h2_xbar']:.6g}" if "h2_xbar" in r else "-"
         pm = f"{r['h2_pairwise_max']:.6g}" if "h2_pairwise_max" in r else "-"
@@ -214,7 +287,8 @@ def cmd_norms(args, out):
     return 0
 
 
-COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms}
+COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_report,
+            "reproduce": cmd_reproduce, "design": cmd_design}
 
 
 def _one_line(text):

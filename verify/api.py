@@ -1,0 +1,612 @@
+"""The Python interface: what the command line does, as functions returning result objects.
+
+>>> import verify
+>>> run = verify.run(graphs=["paper-N3"], rho=[4, 10], delta=0.0004)   # doctest: +SKIP
+>>> run.verdicts["thm1.bound_M"]                                        # doctest: +SKIP
+'holds'
+>>> run                        # in Jupyter: the verdict table and the bound figures
+>>> verify.make_report(run, out="report/")                              # doctest: +SKIP
+
+Models may be given as a built-in name, a file, an :class:`~verify.model.AgentModel` or a
+python-control ``StateSpace``; graphs as a built-in name or family, a file, a
+:class:`~verify.graph.Graph` or a networkx graph (a DiGraph edge (j, i) means a_ij: agent i
+hears agent j). Bad input raises :class:`verify.errors.InputError` (a ``ValueError``) whose
+message names the field.
+"""
+
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from verify import claims as _claims
+from verify import progress
+from verify.errors import InputError
+from verify.workspace import Selection, Workspace, default_cases
+
+__all__ = ["load_model", "load_graph", "selection", "run", "compute_norms",
+           "design_for_target", "make_report", "reproduce_baseline", "RunResult",
+           "NormsResult", "DesignReport", "ReportResult"]
+
+# The names differ from the modules verify.norms, verify.design, verify.report and
+# verify.reproduce on purpose: a package attribute and a submodule cannot share a name.
+
+
+# ----------------------------------------------------------------------------- inputs
+
+#: The graphs of the default selection: the paper's two cases.
+DEFAULT_GRAPHS = ("paper-N3", "paper-N20")
+
+def load_model(spec="paper", m=None):
+    """An agent model from a name, a file, an AgentModel or a python-control StateSpace.
+
+    Parameters
+    ----------
+    spec : str, path-like, AgentModel or control.StateSpace
+        For a StateSpace ``(A, [B E], C, 0)``: ``m`` says how many of its inputs are the
+        control u (the rest are the disturbances w); without ``m`` every input is u and the
+        disturbance enters where the control does (E = B, as in the paper's example).
+    m : int, optional
+        Only for a StateSpace.
+
+    Returns
+    -------
+    AgentModel
+
+    Raises
+    ------
+    InputError
+    """
+    from verify.model import AgentModel
+    from verify.model import load_model as _load
+
+    if isinstance(spec, AgentModel):
+        return spec
+    if type(spec).__name__ == "StateSpace" and "control" in type(spec).__module__:
+        if m is None:
+            import control
+            import numpy as np
+
+            if np.asarray(spec.D).size and np.any(np.asarray(spec.D) != 0):
+                raise InputError("model.D", "expected a zero feedthrough (y = C x)")
+            both = control.ss(spec.A, np.hstack([spec.B, spec.B]), spec.C, 0, dt=spec.dt)
+            return AgentModel.from_statespace(both, spec.B.shape[1],
+                                              name=getattr(spec, "name", None) or "custom")
+        return AgentModel.from_statespace(spec, m)
+    if m is not None:
+        raise InputError("m", "only for a control.StateSpace model")
+    return _load(spec)
+
+
+def load_graph(spec):
+    """A graph from a name or family (``paper-N3``, ``ring:5``), a file, a Graph or a
+    networkx graph (a DiGraph edge (j, i) means a_ij).
+
+    Raises
+    ------
+    InputError
+    """
+    from verify.graph import Graph
+    from verify.graph import load_graph as _load
+
+    if isinstance(spec, Graph):
+        return spec
+    if type(spec).__module__.startswith("networkx"):
+        return Graph.from_networkx(spec)
+    return _load(spec)
+
+
+def _rho_list(rho):
+    if rho is None:
+        return None
+    if isinstance(rho, str):
+        from verify.workspace import parse_rho_list
+
+        return parse_rho_list(rho)
+    values = [rho] if isinstance(rho, (int, float)) else list(rho)
+    from verify.workspace import parse_rho_list
+
+    return parse_rho_list(",".join(repr(float(v)) if _is_number(v) else str(v) for v in values))
+
+
+def _is_number(v):
+    try:
+        float(v)
+    except (TypeError, ValueError):
+        return False
+    return not isinstance(v, bool)
+
+
+def _delta(delta):
+    from verify.workspace import parse_delta
+
+    if delta is None or isinstance(delta, str):
+        return parse_delta(delta)
+    if isinstance(delta, bool) or not _is_number(delta):
+        raise InputError("delta", f"expected a number > 0 or 'auto', got {delta!r}")
+    return parse_delta(repr(float(delta)))
+
+
+def _claim_patterns(claims):
+    if claims is None:
+        return []
+    patterns = [p.strip() for p in (claims.split(",") if isinstance(claims, str) else claims)
+                if str(p).strip()]
+    if not patterns:
+        raise InputError("claims", "expected at least one pattern (or None for every claim)")
+    unknown = _claims.unknown_patterns(patterns)
+    if unknown:
+        raise InputError("claims", f"no claim id matches {unknown[0]!r} (see 'verify list')")
+    return patterns
+
+
+def _seed(seed):
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError("seed", f"expected an integer >= 0, got {seed!r}")
+    return int(seed)
+
+
+def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, seed=0):
+    """The selection a command runs on (the shared flags of the command line).
+
+    Parameters
+    ----------
+    model : see :func:`load_model`
+    graphs : list, optional
+        Each as :func:`load_graph` takes it (default: the paper's ``paper-N3`` and
+        ``paper-N20``). The same graph twice is refused; different graphs with one name are
+        renamed ``g#2``, ...
+    rho : sequence of float or str, optional
+        Default: the paper's 4, 6, 10 and the sweep 1..1e4.
+    delta : float or "auto", optional
+        Default: 0.0004 at the paper's rho, auto elsewhere; ``auto`` = delta_max(rho) / 2.
+    claims : str or list of str, optional
+        Globs on claim ids (``"thm1.*"``); default every claim.
+    seed : int
+        Seed of every random draw.
+
+    Returns
+    -------
+    Selection
+    """
+    from verify.cli import distinct_graphs
+
+    if graphs is None:  # the paper's graphs by name, never a same-named file
+        from verify.graph import builtin_graph
+
+        specs = list(DEFAULT_GRAPHS)
+        graphs = [builtin_graph(g) for g in specs]
+    else:
+        graphs = [graphs] if isinstance(graphs, (str, Path)) or hasattr(graphs, "nodes") \
+            else list(graphs)
+        specs = [str(g) if isinstance(g, (str, Path)) else getattr(g, "name", "graph")
+                 for g in graphs]
+    if not graphs:
+        raise InputError("graphs", "expected at least one graph")
+    loaded = distinct_graphs([load_graph(g) for g in graphs], specs)
+    return Selection(load_model(model), loaded, default_cases(_rho_list(rho), _delta(delta)),
+                     _claim_patterns(claims), _seed(seed))
+
+
+def _as_selection(sel, kwargs):
+    if sel is None:
+        return selection(**kwargs)
+    if not isinstance(sel, Selection):
+        raise InputError("selection", f"expected a Selection, got {type(sel).__name__}")
+    if kwargs:
+        raise InputError("selection", "give either a Selection or the selection keywords")
+    return sel
+
+
+# ----------------------------------------------------------------------------- run
+
+@dataclass
+class RunResult:
+    """The outcome of :func:`run`: one :class:`~verify.claims.Result` per claim.
+
+    ``run["thm1.bound_M"]`` is a claim's result; ``run.verdicts`` maps ids to verdicts;
+    ``run.exit_code`` is what ``verify run`` would return; ``to_dict()`` is the
+    ``verify.results/1`` document; in Jupyter the object shows the verdict table and the
+    bound-versus-rho figures.
+    """
+
+    results: list
+    selection: Selection
+    workspace: object
+    started: str
+    seconds: float
+    command: list = field(default_factory=list)
+    _figures: list | None = field(default=None, repr=False)
+
+    def __getitem__(self, claim_id):
+        for r in self.results:
+            if r.claim.id == claim_id:
+                return r
+        raise KeyError(claim_id)
+
+    def __iter__(self):
+        return iter(self.results)
+
+    def __len__(self):
+        return len(self.results)
+
+    @property
+    def verdicts(self):
+        return {r.claim.id: r.verdict.value for r in self.results}
+
+    @property
+    def exit_code(self):
+        return _claims.exit_code(self.results)
+
+    def counts(self):
+        from verify.report import verdict_counts
+
+        return verdict_counts(self.results)
+
+    def to_dict(self):
+        from verify import report as _report
+
+        return _report.results_document(self.results, self.selection, self.command,
+                                        started=self.started)
+
+    def to_json(self):
+        from verify.report import to_json
+
+        return to_json(self.to_dict())
+
+    def figures(self, outdir=None):
+        """The bound-versus-rho figures of this run (made once, in ``outdir`` or a temporary
+        folder)."""
+        if self._figures is None:
+            from verify import figures
+
+            outdir = Path(outdir or tempfile.mkdtemp(prefix="verify-figures-"))
+            self._figures = figures.bound_figures(self.to_dict(), outdir)
+        return self._figures
+
+    def __repr__(self):
+        return (f"<RunResult {len(self.results)} claims: {self.counts()}; exit code "
+                f"{self.exit_code}>")
+
+    def _repr_html_(self):
+        from verify import report_doc
+
+        content = report_doc.ReportContent(self.to_dict(), self.figures())
+        figs = "".join(report_doc._figure_html(f) for f in content.figures)
+        return (f"<div><p><b>{report_doc.summary_line(content)}</b> (exit code "
+                f"{self.exit_code})</p>{report_doc.verdict_table_html(content, link=False)}"
+                f"{figs}</div>")
+
+
+def run(sel=None, *, on_result=None, quiet=True, command=None, **kwargs):
+    """Run the claims of a selection.
+
+    Parameters
+    ----------
+    sel : Selection, optional
+        From :func:`selection`; or give its keywords here (``model=``, ``graphs=``, ``rho=``,
+        ``delta=``, ``claims=``, ``seed=``).
+    on_result : callable, optional
+        Called with each Result as it is decided.
+    quiet : bool
+        No progress bar (the default in the Python interface; the command line shows one on
+        a terminal).
+
+    Returns
+    -------
+    RunResult
+    """
+    from verify.report import _now
+
+    sel = _as_selection(sel, kwargs)
+    selected = _claims.select(sel.claim_patterns)
+    ws = Workspace(sel)
+    started, t0 = _now(), time.time()
+    with progress.bar(len(selected), "claims", show=None if not quiet else False,
+                      unit="claim") as b:
+        if selected:
+            b.advance(selected[0].id, 0)
+
+        decided = []
+
+        def done(result):
+            decided.append(result)
+            nxt = selected[len(decided)].id if len(decided) < len(selected) else "done"
+            b.advance(nxt)
+            if on_result:
+                on_result(result)
+
+        results = _claims.run_claims(selected, ws, on_result=done)
+    return RunResult(results, sel, ws, started, time.time() - t0,
+                     list(command) if command else ["verify.run"])
+
+
+# ----------------------------------------------------------------------------- norms
+
+@dataclass
+class NormsResult:
+    """``verify.norms/1`` records, one per (protocol, graph, rho, delta)."""
+
+    records: list
+    selection: Selection
+    command: list = field(default_factory=list)
+
+    def to_dict(self):
+        from verify import report as _report
+        from verify.records import SCHEMA
+
+        return {"schema": SCHEMA, "provenance": _report.provenance(self.command,
+                                                                    self.selection.seed),
+                "inputs": self.selection.inputs_dict(), "records": self.records}
+
+    def __len__(self):
+        return len(self.records)
+
+    def __iter__(self):
+        return iter(self.records)
+
+    def _repr_html_(self):
+        from verify.report_doc import _html_table, fmt_number
+
+        keys = ("protocol", "graph", "rho", "delta", "h2_xbar", "h2_pairwise_max",
+                "h2_pairwise_argmax", "status")
+        rows = [[fmt_number(r.get(k)) if k not in ("h2_pairwise_argmax",) else
+                 str(r.get(k, "-")) for k in keys] for r in self.records]
+        return _html_table(keys, rows, numeric=(2, 3, 4, 5))
+
+
+def compute_norms(sel=None, *, protocols=("full", "partial"), quiet=True, command=None, **kwargs):
+    """The norms themselves (``verify norms``): one record per (protocol, graph, rho, delta).
+
+    Returns
+    -------
+    NormsResult
+    """
+    from verify.records import norms_record
+
+    sel = _as_selection(sel, kwargs)
+    for p in protocols:
+        if p not in ("full", "partial"):
+            raise InputError("protocol", f"expected 'full' or 'partial', got {p!r}")
+    ws = Workspace(sel)
+    jobs = [(p, g, spec) for p in protocols for g in sel.graphs
+            for spec in (sel.cases if p == "partial" else sel.rho_cases())]
+    records = []
+    with progress.bar(len(jobs), "norms", show=None if not quiet else False,
+                      unit="record") as b:
+        for p, g, spec in jobs:
+            b.advance(f"{p} {g.name} rho={spec.rho:g}", 0)
+            records.append(norms_record(ws, p, g, spec))
+            b.advance()
+    return NormsResult(records, sel, list(command) if command else ["verify.norms"])
+
+
+# ----------------------------------------------------------------------------- design
+
+@dataclass
+class DesignReport:
+    """The rho (and delta) meeting a target H2 norm, per graph, protocol and output."""
+
+    results: list
+    gamma: list
+    selection: Selection
+
+    def to_dict(self):
+        return {"schema": "verify.design/1", "gamma": self.gamma,
+                "inputs": self.selection.inputs_dict(),
+                "results": [r.to_dict() for r in self.results]}
+
+    def table(self):
+        from verify import design as _design
+
+        return _design.format_table(self.results)
+
+    def __repr__(self):
+        return self.table()
+
+    def _repr_html_(self):
+        from verify.report_doc import DESIGN_COLUMNS, _cell, _html_table
+
+        return _html_table([h for _, h in DESIGN_COLUMNS],
+                           [[_cell(d.get(k)).replace("**", "") for k, _ in DESIGN_COLUMNS]
+                            for d in (r.to_dict() for r in self.results)])
+
+
+def _gammas(gamma):
+    values = gamma if isinstance(gamma, (list, tuple)) else (
+        str(gamma).split(",") if isinstance(gamma, str) else [gamma])
+    out = []
+    for g in values:
+        try:
+            v = float(g)
+        except (TypeError, ValueError):
+            raise InputError("--gamma", f"expected numbers > 0, got {g!r}") from None
+        if isinstance(g, bool) or not (v > 0 and v < float("inf")):
+            raise InputError("--gamma", f"expected finite numbers > 0, got {g!r}")
+        out.append(v)
+    if not out:
+        raise InputError("--gamma", "expected at least one number")
+    return out
+
+
+def design_for_target(gamma, sel=None, *, protocols=("full", "partial"), workspace=None, **kwargs):
+    """The smallest rho (and, for Protocol 2, the delta) with true ||T_{w x-bar}||_H2 < gamma,
+    beside the rho the paper's bound (and the corrected bound) would prescribe.
+
+    Parameters
+    ----------
+    gamma : float or list of float
+        Target(s) G > 0.
+
+    Returns
+    -------
+    DesignReport
+    """
+    from verify import design as _design
+
+    gammas = _gammas(gamma)
+    sel = _as_selection(sel, kwargs) if workspace is None else workspace.selection
+    ws = workspace or Workspace(sel)
+    results = []
+    for g in gammas:
+        results += _design.design(ws, g, protocols=tuple(protocols))
+    return DesignReport(results, gammas, sel)
+
+
+# ----------------------------------------------------------------------------- report
+
+@dataclass
+class ReportResult:
+    """Where :func:`make_report` wrote its files, and what it showed."""
+
+    out: Path
+    files: dict
+    run: RunResult
+    content: object
+
+    @property
+    def exit_code(self):
+        return self.run.exit_code
+
+    def to_dict(self):
+        return {"out": str(self.out), "files": {k: str(v) for k, v in self.files.items()},
+                "exit_code": self.exit_code,
+                "figures": [f.to_dict() for f in self.content.figures]}
+
+    def __repr__(self):
+        return f"<ReportResult {self.out}: {len(self.content.figures)} figures; " \
+               f"{self.run.counts()}>"
+
+    def _repr_html_(self):
+        from verify import report_doc
+
+        page = report_doc.html_page(self.content)
+        body = page[page.index("<body>") + len("<body>"):page.rindex("</body>")]
+        return f"<div>{body}</div>"
+
+
+#: The targets the report's design table uses when none is given.
+DEFAULT_REPORT_GAMMA = (0.1, 0.01)
+
+
+def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=True,
+           command=None, **kwargs):
+    """Run the claims (or take a :class:`RunResult`) and write a report folder: results.json,
+    report.md, a self-contained report.html, claims.tex and figures/*.png, *.svg.
+
+    Parameters
+    ----------
+    result : RunResult or Selection, optional
+        A finished run (its workspace is reused), a selection, or None with the selection's
+        keywords in ``kwargs``.
+    out : path-like
+        The folder: new, empty, or an older report (replaced as a whole, never mixed).
+    gamma : float or sequence
+        Targets of the design table (empty to leave it out).
+
+    Returns
+    -------
+    ReportResult
+    """
+    from verify import report_doc
+
+    report_doc.check_report_dir(out)
+    gammas = _gammas(gamma) if gamma not in (None, (), []) else []
+    if not isinstance(result, RunResult):
+        result = run(result, quiet=quiet, command=command, **kwargs)
+    elif kwargs:
+        raise InputError("report", "give either a RunResult or the selection keywords")
+    stage = report_doc.staging_dir(out)
+    try:
+        content = build_content(result, stage / "figures", gammas, quiet)
+        files = report_doc.write_report_dir(out, content, stage)
+    except BaseException:
+        import shutil
+
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    return ReportResult(Path(out).absolute(), files, result, content)
+
+
+def build_content(result, figdir, gammas, quiet=True):
+    """The report's content for a run: its document, every figure, the design table."""
+    from verify import report_doc
+
+    doc = result.to_dict()
+    steps = ["bound figures", "the paper's Figures 2 and 3", "H2 against delta", "design"]
+    figs, design_rows, note = [], [], ""
+    with progress.bar(len(steps), "report", show=None if not quiet else False,
+                      unit="part") as b:
+        b.advance(steps[0], 0)
+        figs += _figure_step(lambda: __import__("verify.figures", fromlist=["x"])
+                             .bound_figures(doc, figdir))
+        b.advance(steps[1])
+        figs += _figure_step(lambda: _paper_figures(result, figdir))
+        b.advance(steps[2])
+        figs += _figure_step(lambda: _delta_figures(result, figdir))
+        b.advance(steps[3])
+        if gammas:
+            d = design_for_target(gammas, workspace=result.workspace)
+            design_rows = [r.to_dict() for r in d.results]
+            note = _design_note(gammas)
+        b.advance()
+    return report_doc.ReportContent(doc, figs, design_rows, note, result.exit_code)
+
+
+def _figure_step(make):
+    # A figure that cannot be drawn must not sink the report: the claims are the evidence,
+    # the figures only show them. The failure is said on standard error.
+    try:
+        return list(make())
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - reported, not hidden
+        sys.stderr.write(f"warning: a figure could not be drawn: {type(exc).__name__}: "
+                         f"{' '.join(str(exc).split())}\n")
+        return []
+
+
+def _paper_figures(result, figdir):
+    from verify import figures_paper
+
+    return figures_paper.paper_figures(result.workspace, figdir, seed=result.selection.seed)
+
+
+#: rho at which the report draws H2 against delta (the paper's three).
+DELTA_FIGURE_RHO = (4.0, 10.0)
+
+
+def _delta_figures(result, figdir):
+    from verify import design as _design
+    from verify import figures
+
+    out = []
+    for graph in result.selection.graphs:
+        for rho in DELTA_FIGURE_RHO:
+            records = _design.h2_against_delta(result.workspace, graph, rho)
+            if any(r.get("status") == "ok" for r in records):
+                out.append(figures.h2_against_delta_figure(records, figdir, graph.name, rho))
+    return out
+
+
+def _design_note(gammas):
+    from verify import design as _design
+
+    return getattr(_design, "DESIGN_NOTE", "") or (
+        f"Targets G = {', '.join(f'{g:g}' for g in gammas)}.")
+
+
+# ----------------------------------------------------------------------------- reproduce
+
+def reproduce_baseline(baseline, *, out=None, err=None, quiet=True):
+    """Re-run what a results document recorded and compare (``verify reproduce``).
+
+    Returns
+    -------
+    int
+        0 the run matches, 1 it differs (the differences are printed on ``out``).
+    """
+    from verify import reproduce as _reproduce
+
+    return _reproduce.main(baseline, out or sys.stdout, err or sys.stderr, quiet=quiet)
