@@ -19,7 +19,7 @@ from verify.errors import InputError
 
 RESULTS_SCHEMA = "verify.results/1"
 PACKAGES = ("numpy", "scipy", "sympy", "cvxpy", "clarabel", "casadi", "matplotlib",
-            "python-flint", "mpmath", "networkx")
+            "python-flint", "mpmath", "networkx", "tqdm", "control", "slycot")
 
 
 def check_output_path(path, flag="--json"):
@@ -190,7 +190,19 @@ def provenance(command, seed=0, started=None):
             packages[name] = None
     return {"verify": verify.__version__, "python": platform.python_version(),
             "packages": packages, "platform": platform.platform(), "git": _git_commit(),
-            "seed": seed, "started": started or _now(), "command": list(command)}
+            "seed": seed, "started": started or _now(), "command": list(command),
+            "machine": f"{platform.machine()}, {os.cpu_count()} CPU(s)", "blas": _blas()}
+
+
+def _blas():
+    """The BLAS numpy runs on (its rounding is part of what a number depends on)."""
+    import numpy as np
+
+    try:
+        info = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        return f"{info.get('name', '?')} {info.get('version', '')}".strip()
+    except Exception:  # noqa: BLE001 - older numpy: the provenance says it does not know
+        return None
 
 
 def _now():

@@ -1,0 +1,64 @@
+"""Progress bars: shown on a terminal only, never in CI, a pipe or with --quiet; rows written
+while a bar is open still reach their stream whole."""
+
+import io
+import sys
+
+import pytest
+
+from verify import progress
+
+
+class _Tty(io.StringIO):
+    def isatty(self):
+        return True
+
+
+@pytest.fixture
+def terminal_env(monkeypatch):
+    for var in ("CI", "VERIFY_NO_PROGRESS"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setenv("TERM", "xterm")
+
+
+def test_enabled_only_on_a_terminal_outside_ci(terminal_env, monkeypatch):
+    assert progress.enabled(stream=_Tty())
+    assert not progress.enabled(stream=io.StringIO())  # a pipe or a file
+    assert not progress.enabled(quiet=True, stream=_Tty())
+    monkeypatch.setenv("CI", "true")
+    assert not progress.enabled(stream=_Tty())
+    monkeypatch.setenv("CI", "0")
+    assert progress.enabled(stream=_Tty())
+    monkeypatch.setenv("TERM", "dumb")
+    assert not progress.enabled(stream=_Tty())
+
+
+def test_no_bar_writes_nothing(capsys):
+    with progress.bar(3, "claims", show=False) as b:
+        b.advance("a")
+        progress.note("searching rho = 1e6")
+        progress.write("row\n", sys.stdout)
+    captured = capsys.readouterr()
+    assert captured.out == "row\n" and captured.err == ""
+
+
+def test_a_bar_counts_and_keeps_rows_whole(capsys):
+    with progress.bar(2, "claims", show=True, unit="claim") as b:
+        b.advance("first")
+        progress.note("inner loop")
+        progress.write("a table row\n", sys.stdout)
+        b.advance("second")
+    captured = capsys.readouterr()
+    assert captured.out == "a table row\n"  # the bar never goes to standard output
+    assert "claims" in captured.err and "1/2" in captured.err
+    assert progress._STACK == []  # closed
+
+
+def test_cli_is_quiet_off_a_terminal(capsys):
+    from verify import cli
+
+    code = cli.main(["run", "--graph", "paper-N3", "--rho", "4", "--claims", "are.P"])
+    captured = capsys.readouterr()
+    assert code == 0
+    assert "\r" not in captured.err and "claims" not in captured.err  # no bar in a pipe
+    assert "are.P" in captured.out

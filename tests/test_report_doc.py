@@ -1,0 +1,201 @@
+"""The report writers (Markdown, HTML, LaTeX) and the report folder, on hand-made documents:
+what they show must be what the document says, and a folder is never half-written or mixed."""
+
+import html.parser
+import json
+import os
+import re
+
+import pytest
+
+from verify import report_doc
+from verify.errors import InputError
+from verify.figure_files import new_figure, save_figure
+
+
+def claim(cid, verdict="holds", margin=0.5, witness=None, details=None, cases=(), **kw):
+    return {"id": cid, "ref": kw.get("ref", f"ref of {cid}"), "statement": f"{cid} says so",
+            "uses": [], "verdict": verdict, "rigor": "numerical", "coverage": "2 graphs",
+            "method": "by hand", "margin": margin, "margin_kind": "relative",
+            "reason": kw.get("reason", f"reason of {cid} | with a pipe & <tag>"),
+            "tolerance": {}, "cases": list(cases), "witness": witness,
+            "details": details or {}}
+
+
+def document(claims):
+    return {"schema": "verify.results/1",
+            "provenance": {"verify": "0.1.0", "python": "3.11", "packages": {"numpy": "2"},
+                           "platform": "linux", "git": None, "seed": 7, "started": "now",
+                           "command": ["verify", "report", "--out", "r"]},
+            "inputs": {"model": {"name": "paper"}, "graphs": [{"name": "paper-N3", "N": 3,
+                                                                 "edges": []}],
+                       "rho": [4.0, 10.0], "delta": 0.0004, "claims": [], "seed": 7},
+            "claims": claims}
+
+
+WITNESS = {"graph": "paper-N3", "rho": 1e6, "delta": None, "lhs": 0.00208, "rhs": 9.53e-5,
+           "verdict": "violated", "lhs_enclosure": [0.002079, 0.002081]}
+MC_CASE = {"graph": "paper-N3", "rho": 4.0, "delta": 0.0004, "lhs": 5.9, "rhs": 5.84,
+           "verdict": "holds", "se": 0.05, "z": 1.2, "protocol": "partial",
+           "output": "x-bar (stacked)", "replicas": 400}
+
+
+@pytest.fixture
+def content(tmp_path):
+    claims = [claim("cond.spanning_tree"), claim("lemma1.spectrum"),
+              claim("thm1.bound_M", "violated", -20.8, WITNESS,
+                    {"corrected_statement": "||T|| < M_c / sqrt(rho)",
+                     "corrected_holds_on_every_case": True}),
+              claim("thm2.bound_W", "inconclusive", None),
+              claim("stoch.rms_equals_h2", cases=[MC_CASE])]
+    fig = new_figure()
+    fig.add_subplot().plot([1, 2], [2, 1])
+    rec = save_figure(fig, tmp_path / "stage" / "figures", "thm1.bound_M-paper-N3",
+                      "thm1.bound_M", "The bound M / rho", "Where it fails.")
+    ex = save_figure(fig, tmp_path / "stage" / "figures", "example-N3", "example",
+                     "Figure 2 regenerated", "Case I.")
+    return report_doc.ReportContent(document(claims), [rec, ex],
+                                    [{"graph": "paper-N3", "protocol": "full", "gamma": 0.1,
+                                      "rho_true": 40.5, "paper_meets_target": False}],
+                                    "targets 0.1", 1)
+
+
+class _Collector(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.stack, self.errors, self.images, self.text = [], [], [], []
+
+    VOID = {"meta", "img", "br", "hr", "link", "input"}
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "img":
+            self.images.append(dict(attrs))
+        if tag not in self.VOID:
+            self.stack.append(tag)
+
+    def handle_endtag(self, tag):
+        if tag in self.VOID:
+            return
+        if not self.stack or self.stack[-1] != tag:
+            self.errors.append(f"</{tag}> closes {self.stack[-1:] or 'nothing'}")
+        else:
+            self.stack.pop()
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def test_html_is_well_formed_self_contained_and_shows_every_verdict(content):
+    page = report_doc.html_page(content)
+    p = _Collector()
+    p.feed(page)
+    assert p.errors == [] and p.stack == []
+    assert len(p.images) == 2 and all(i["src"].startswith("data:image/png;base64,")
+                                      for i in p.images)
+    assert not re.search(r'(src|href)="(https?:|//)', page)  # nothing fetched: opens offline
+    text = " ".join(p.text)
+    for c in content.claims():
+        assert c["id"] in text and c["verdict"] in text
+    assert "<tag>" not in page and "&lt;tag&gt;" in page  # reasons are escaped
+    assert 'name="viewport"' in page and "@media print" in page
+
+
+def test_violated_claim_shows_witness_beside_the_corrected_statement(content):
+    page = report_doc.html_page(content)
+    block = page[page.index('id="claim-thm1.bound_M"'):]
+    block = block[:block.index('id="claim-thm2.bound_W"')]
+    assert "Witness" in block and "Corrected statement" in block
+    assert "M_c / sqrt(rho)" in block and "checked on every case: holds" in block
+    # the margin of the witness is computed from its two sides, not copied
+    assert report_doc.fmt_number((9.53e-5 - 0.00208) / 9.53e-5) in block
+    md = report_doc.markdown(content)
+    assert "**Witness**" in md and "**Corrected statement**" in md
+
+
+def test_findings_list_violated_before_inconclusive(content):
+    found = [c["id"] for c in report_doc.findings(content)]
+    assert found == ["thm1.bound_M", "thm2.bound_W"]
+    md = report_doc.markdown(content)
+    assert md.index("## Findings") < md.index("## Verdicts")
+
+
+def test_markdown_table_rows_and_escaped_pipes(content):
+    md = report_doc.markdown(content)
+    rows = [line for line in md.splitlines() if line.startswith("| `") or
+            line.startswith("| cond.") or line.startswith("| thm") or line.startswith("| stoch")
+            or line.startswith("| lemma")]
+    table = [r for r in rows if r.count(" | ") >= 6]
+    assert len(table) == len(content.claims())
+    assert "\\| with a pipe & &lt;tag&gt;" in md
+    assert "![The bound M / rho](figures/thm1.bound_M-paper-N3.png)" in md
+
+
+def test_monte_carlo_table_carries_the_standard_errors(content):
+    rows = report_doc.monte_carlo_rows(content)
+    assert rows == [{"graph": "paper-N3", "protocol": "partial", "rho": 4.0, "delta": 0.0004,
+                     "output": "x-bar (stacked)", "estimate": 5.9, "se": 0.05,
+                     "h2_squared": 5.84, "z": 1.2, "replicas": 400, "verdict": "holds"}]
+    assert "standard error" in report_doc.markdown(content)
+    assert "0.05" in report_doc.html_page(content)
+
+
+def test_latex_table_has_one_row_per_claim_and_escapes(content):
+    tex = report_doc.latex_table(content)
+    body = [line for line in tex.splitlines() if line.endswith("\\\\")]
+    assert len(body) == len(content.claims()) + 1  # + the header row
+    assert all(line.count(" & ") == 5 for line in body)
+    assert "\\texttt{thm1.bound\\_M}" in tex and "\\textbf{violated}" in tex
+    assert "\\textbar{}" in tex and "\\&" in tex
+    assert tex.count("{") == tex.count("}")
+    assert "\\begin{tabular}" in tex and "\\end{tabular}" in tex
+
+
+def test_provenance_lists_every_package_and_the_seed(content):
+    rows = dict(report_doc.provenance_rows(content.doc))
+    assert rows["seed"] == 7 and rows["package numpy"] == "2"
+    assert rows["git commit"] == "(not a git checkout)"
+
+
+def test_folder_is_written_whole_and_replaces_an_older_report(content, tmp_path):
+    out = tmp_path / "report"
+    files = report_doc.write_report_dir(out, content, tmp_path / "stage")
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [*report_doc.REPORT_FILES, "figures", report_doc.MARKER])
+    assert json.loads(files["results.json"].read_text())["schema"] == "verify.results/1"
+    assert not (tmp_path / "stage").exists()
+    (out / "figures" / "stale-from-old-run.png").write_bytes(b"old")
+    report_doc.check_report_dir(out)  # an older report may be replaced
+    stage = report_doc.staging_dir(out)
+    (stage / "figures").mkdir()
+    report_doc.write_report_dir(out, content, stage)
+    assert not (out / "figures" / "stale-from-old-run.png").exists()  # not mixed
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".report.")]
+    assert leftovers == []
+    assert oct(os.stat(out / "report.html").st_mode & 0o044) == oct(0o044 & ~_umask())
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def test_folder_with_other_files_is_refused(tmp_path):
+    (tmp_path / "mine.txt").write_text("keep me")
+    with pytest.raises(InputError, match="--out: .* is not a verify report folder"):
+        report_doc.check_report_dir(tmp_path)
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(InputError, match="expected a folder"):
+        report_doc.check_report_dir(f)
+    report_doc.check_report_dir(tmp_path / "new" / "deeper")  # created when written
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    report_doc.check_report_dir(empty)
+
+
+@pytest.mark.parametrize("value, text", [(None, "-"), ("inf", "inf"), (float("nan"), "nan"),
+                                         (float("-inf"), "-inf"), (1.23456789, "1.235"),
+                                         (True, "True")])
+def test_numbers_are_formatted_without_inventing_values(value, text):
+    assert report_doc.fmt_number(value) == text
