@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from verify import claims
+from verify import claims, progress
 from verify import laplacian_exact as lx
 from verify.claims import Case, Rigor, Verdict
 from verify.graph import builtin_graph
@@ -118,7 +118,10 @@ def identity_part(min_n, max_n, charpoly_max_n):
     """
     start = time.perf_counter()
     hits = _identity_memo.cache_info().hits
-    checks = [_identity_memo(N, N <= charpoly_max_n) for N in range(min_n, max_n + 1)]
+    checks = []
+    for N in range(min_n, max_n + 1):
+        progress.note(f"lemma1: symbolic identity, N = {N}")
+        checks.append(_identity_memo(N, N <= charpoly_max_n))
     reused = _identity_memo.cache_info().hits - hits
     cases = [_identity_case(check) for check in checks]
     with_charpoly = [c for c in checks if c.charpoly is not None]

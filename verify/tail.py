@@ -39,6 +39,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from verify import progress
 from verify.claims import Verdict
 from verify.errors import VerifyError
 
@@ -283,6 +284,7 @@ def search_tail(case_at, cases, bound_exponent, structural=None, rho_limit=RHO_L
         return [(c.rho, c.lhs) for c in ok], [(c.rho, c.lhs / c.rhs) for c in ok]
 
     def evaluate(rho):
+        progress.note(f"tail: rho = {rho:.3g}")
         try:
             case = case_at(rho)
         except VerifyError as exc:
