@@ -256,7 +256,9 @@ def inputs_summary(doc):
 # ----------------------------------------------------------------------------- Markdown
 
 def _md_escape(text):
-    return str(text).replace("|", "\\|").replace("\n", " ")
+    # a pipe would end the cell; < and > would be read as HTML by a Markdown renderer
+    return (str(text).replace("|", "\\|").replace("\n", " ").replace("<", "&lt;")
+            .replace(">", "&gt;"))
 
 
 def _md_table(header, rows):
