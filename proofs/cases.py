@@ -85,6 +85,27 @@ def all_corrected_hold(cases):
     return bool(applicable) and all(c.extra.get("corrected_holds") is True for c in applicable)
 
 
+def corrected_phrase(cases):
+    """How the corrected bound fared, for a reason: "holds on every case", "FAILS at ...", or,
+    when some applicable cases carry no values (an undecided tail), "holds on every evaluated
+    case" with the number left unchecked -- never "FAILS" for missing evidence, and never
+    "holds on every case" either (that is :func:`all_corrected_hold`'s strict reading)."""
+    applicable = [c for c in cases if c.verdict is not Verdict.NOT_APPLICABLE]
+    evaluated = [c for c in applicable if c.extra.get("corrected_holds") is not None]
+    failed = [c for c in evaluated if c.extra["corrected_holds"] is not True]
+    if failed:
+        more = f" and {len(failed) - 1} more case(s)" if len(failed) > 1 else ""
+        rho = "-" if failed[0].rho is None else f"{failed[0].rho:g}"
+        return f"FAILS at graph={failed[0].graph}, rho={rho}{more}"
+    if not evaluated:
+        return "not evaluated on any case"
+    missing = len(applicable) - len(evaluated)
+    if missing:
+        return (f"holds on every evaluated case ({len(evaluated)}); {missing} case(s) without "
+                "values (an undecided tail) not checked")
+    return "holds on every case"
+
+
 def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=None):
     """The two cases of a final H2 bound (thm1.bound_M, thm2.bound_W): the stacked x-bar and
     the largest pairwise x_i - x_j (from the same Gramian), each against ``rhs`` and, as

@@ -12,6 +12,7 @@ predicted and a witness evaluated past it (verify.tail).
 import numpy as np
 
 from proofs.cases import (FINAL_BOUND_REL_ERROR, SEARCH_RHO, all_corrected_hold, bound_case,
+                          corrected_phrase,
                           decide_tails, drop_search_failures, final_bound_cases, fmt_exponent,
                           grid, hypotheses, largest_growth, not_applicable_case,
                           output_case_at, output_key, result, search_failure_case,
@@ -147,8 +148,8 @@ def _t3_result(ws, cid, which):
         k = details["decay_exponent"]
         res.reason = (f"{res.reason}. The norm decays like rho^-{k:.3g}, the bound like "
                       "rho^-1: the proof bounds the squared norm by a trace; corrected: "
-                      f"{statement} ({'holds' if corrected_ok else 'FAILS'} on every case "
-                      "and in the limit)")
+                      f"{statement} ({corrected_phrase(cases)}; in the limit "
+                      f"{_limit_phrase(corrected_tail)})")
     return res
 
 
@@ -288,6 +289,15 @@ def _bound_M_structural(ws, key):
               "M = ||P^-1|| ||Pi|| (||Pi|| ||X||^2 + W2 ||B'P|| ||BX||).",
     uses=("thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2", "thm1.hurwitz_A_rhoBBP",
           "thm1.hurwitz_T2"))
+def _limit_phrase(corrected_tail):
+    if not corrected_tail:
+        return "not decided"
+    bad = [g for g, v in corrected_tail.items() if not v["holds"]]
+    return ("it holds (limit ratio " + ", ".join(
+        f"{g}: {v['limit_ratio']:.3g}" for g, v in corrected_tail.items()) + ")"
+            if not bad else f"it FAILS on {', '.join(bad)}")
+
+
 def thm1_bound_M(ws):
     cases, groups = _bound_M_cases(ws)
     decisions = decide_tails(cases, groups, 1.0,
@@ -325,7 +335,7 @@ def thm1_bound_M(ws):
                       f"{w['ratio']:.3g} at {w['graph']}, rho = {w['rho']:g}); predicted "
                       f"crossings {crossings}; "
                       f"corrected: {details['corrected_statement']} "
-                      f"({'holds' if corrected_ok else 'FAILS'} on every case)")
+                      f"({corrected_phrase(cases)})")
     return res
 
 

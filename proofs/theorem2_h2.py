@@ -11,6 +11,7 @@ rho^-3 for the paper's model.
 import numpy as np
 
 from proofs.cases import (NETWORK_SIZE_MAX_N, SEARCH_RHO, all_corrected_hold, bound_case,
+                          corrected_phrase,
                           decide_tails, drop_search_failures, final_bound_cases, fmt_exponent,
                           largest_growth, output_case_at, output_key, searched_beyond,
                           tail_coverage, tail_summary, tail_verdict_cases)
@@ -307,7 +308,7 @@ def thm2_bound_W(ws):
                       f"{fmt_exponent(growth)} (largest {w['ratio']:.3g} at {w['graph']}, rho = "
                       f"{w['rho']:g}): the H2 norm decays like rho^-1/2, not rho^-1; predicted "
                       f"crossings {crossings}; corrected: {details['corrected_statement']} "
-                      f"({'holds' if corrected_ok else 'FAILS'} on every case)")
+                      f"({corrected_phrase(cases)})")
     return res
 
 

@@ -370,3 +370,20 @@ def test_drop_search_failures_records():
     kept, failures = pc.drop_search_failures([fail])
     assert kept == [] and failures == [{"graph": "g", "rho": 1e7, "output": "pair",
                                         "reason": "float"}]
+
+
+def test_corrected_phrase_never_calls_missing_evidence_a_failure():
+    from proofs.cases import corrected_phrase
+
+    def case(holds, verdict=Verdict.HOLDS, rho=4.0):
+        return Case("g", rho, None, 1.0 if holds is not None else None,
+                    2.0 if holds is not None else None, verdict,
+                    extra={} if holds is None else {"corrected_holds": holds})
+
+    assert corrected_phrase([case(True), case(True)]) == "holds on every case"
+    assert corrected_phrase([case(True), case(None, Verdict.INCONCLUSIVE, None)]).startswith(
+        "holds on every evaluated case (1); 1 case(s) without values")
+    assert corrected_phrase([case(True), case(False, rho=1e6), case(False)]) == \
+        "FAILS at graph=g, rho=1e+06 and 1 more case(s)"
+    assert corrected_phrase([case(None, Verdict.INCONCLUSIVE)]) == "not evaluated on any case"
+    assert corrected_phrase([case(False, Verdict.NOT_APPLICABLE)]) == "not evaluated on any case"
