@@ -282,13 +282,6 @@ def _bound_M_structural(ws, key):
     return {"exponent": 0.5, "coefficient": c, "argument": STRUCTURAL_ARGUMENT}
 
 
-@claims.claim(
-    "thm1.bound_M",
-    ref="Theorem 1 (mainthm2), end of the proof: ||T_{w(x_i - x_j)}||_H2 < M / rho",
-    statement="||T_{w x-bar}||_H2 < M / rho (and for the pairwise x_i - x_j) for rho >= 1, "
-              "M = ||P^-1|| ||Pi|| (||Pi|| ||X||^2 + W2 ||B'P|| ||BX||).",
-    uses=("thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2", "thm1.hurwitz_A_rhoBBP",
-          "thm1.hurwitz_T2"))
 def _limit_phrase(corrected_tail):
     if not corrected_tail:
         return "not decided"
@@ -298,6 +291,13 @@ def _limit_phrase(corrected_tail):
             if not bad else f"it FAILS on {', '.join(bad)}")
 
 
+@claims.claim(
+    "thm1.bound_M",
+    ref="Theorem 1 (mainthm2), end of the proof: ||T_{w(x_i - x_j)}||_H2 < M / rho",
+    statement="||T_{w x-bar}||_H2 < M / rho (and for the pairwise x_i - x_j) for rho >= 1, "
+              "M = ||P^-1|| ||Pi|| (||Pi|| ||X||^2 + W2 ||B'P|| ||BX||).",
+    uses=("thm1.h2_T3_PiBX", "thm1.h2_T3_B", "thm1.W2", "thm1.hurwitz_A_rhoBBP",
+          "thm1.hurwitz_T2"))
 def thm1_bound_M(ws):
     cases, groups = _bound_M_cases(ws)
     decisions = decide_tails(cases, groups, 1.0,

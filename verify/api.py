@@ -448,9 +448,12 @@ def design_for_target(gamma, sel=None, *, protocols=("full", "partial"), workspa
     gammas = _gammas(gamma)
     sel = _as_selection(sel, kwargs) if workspace is None else workspace.selection
     ws = workspace or Workspace(sel)
+    # an explicit delta (one number for every case) is the designer's and never replaced
+    deltas = {c.delta for c in sel.cases}
+    delta = deltas.pop() if len(deltas) == 1 else "auto"
     results = []
     for g in gammas:
-        results += _design.design(ws, g, protocols=tuple(protocols))
+        results += _design.design(ws, g, protocols=tuple(protocols), delta=delta)
     return DesignReport(results, gammas, sel)
 
 
@@ -582,11 +585,15 @@ def _delta_figures(result, figdir):
     from verify import figures
 
     out = []
-    for graph in result.selection.graphs:
+    for k, graph in enumerate(result.selection.graphs):
         for rho in DELTA_FIGURE_RHO:
             records = _design.h2_against_delta(result.workspace, graph, rho)
-            if any(r.get("status") == "ok" for r in records):
-                out.append(figures.h2_against_delta_figure(records, figdir, graph.name, rho))
+            # the graph's index in the name: two names that differ only in characters unsafe
+            # for a file name must not write the same file
+            fig = figures.h2_against_delta_figure(records, figdir, graph.name, rho,
+                                                  name=f"h2-vs-delta-{k + 1}-rho{rho:g}")
+            if fig is not None:
+                out.append(fig)
     return out
 
 

@@ -210,9 +210,15 @@ def _now():
 
 
 def results_document(results, selection, command, started=None):
+    """The ``verify.results/1`` document of a run. Each claim records in its ``tolerance``
+    the key ``reproduce`` (``{"relative", "absolute"}``: what ``verify reproduce`` compares
+    its numbers within; see :mod:`verify.reproduce`) unless the claim set its own."""
+    from verify.reproduce import with_reproduce_tolerance
+
     return {"schema": RESULTS_SCHEMA,
             "provenance": provenance(command, selection.seed, started),
-            "inputs": selection.inputs_dict(), "claims": [r.to_dict() for r in results]}
+            "inputs": selection.inputs_dict(),
+            "claims": [with_reproduce_tolerance(r.to_dict()) for r in results]}
 
 
 def _fmt_margin(result):
