@@ -94,7 +94,8 @@ def test_marginally_stable_matrix_discretizes():
     d = simulate.discretize(np.zeros((2, 2)), [[1.0], [2.0]], 0.3)
     assert np.allclose(d.Phi, np.eye(2))
     assert np.allclose(d.Q, 0.3 * np.array([[1, 2], [2, 4]]), rtol=1e-13)
-    assert d.factor.shape[1] == 1  # rank one
+    assert np.linalg.matrix_rank(d.factor) == 1  # rank one
+    assert np.allclose(d.factor, d.factor.T)  # the symmetric square root: unique
 
 
 def test_psd_factor_clips_rounding_and_refuses_indefinite():

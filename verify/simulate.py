@@ -194,8 +194,8 @@ def psd_factor(S, name="covariance", band=None):
 
     Returns
     -------
-    F : ndarray, shape (n, r)
-        r = number of eigenvalues above the band.
+    F : ndarray, shape (n, n)
+        The symmetric square root (of rank r = the number of eigenvalues above the band).
     info : dict
         ``min_eigenvalue``, ``band``, ``rank``, ``factor_residual`` (||F F' - S|| / ||S||).
 
@@ -221,7 +221,11 @@ def psd_factor(S, name="covariance", band=None):
             f"{name} is not positive semidefinite: eigenvalue {w[0]:.3e} below the rounding "
             f"band -{band:.1e} (||S|| = {scale:.3e})")
     keep = w > band
-    F = V[:, keep] * np.sqrt(w[keep])[None, :]
+    # The symmetric square root V sqrt(w) V', not V sqrt(w): it is unique, so the same seed
+    # draws the same noise on every machine (eigenvector signs and the basis of a repeated
+    # eigenvalue depend on the BLAS kernel; the product V sqrt(w) V' does not).
+    Vk = V[:, keep]
+    F = (Vk * np.sqrt(w[keep])[None, :]) @ Vk.T
     residual = float(np.linalg.norm(F @ F.T - S, 2)) / scale
     if residual > FACTOR_CHECK * max(band / scale, n * EPS):
         raise UntrustworthyError(f"{name}: its factor reproduces it only to {residual:.1e} "
