@@ -149,13 +149,14 @@ def _tight_cases(doc_):
 
 def _one_percent_case(doc_, cid="thm1.bound_M", side="lhs"):
     """(cid, case index, side) of the headline number: the first case of thm1.bound_M
-    whose H2 norm (lhs, against M / rho) a 1 % change moves ten times past its tolerance."""
+    whose H2 norm (lhs, against M / rho) a 1 % change moves at least five times past its
+    tolerance (the floor is 1e-3 relative: a 1 % change is ten times it)."""
     c = next(c for c in doc_["claims"] if c["id"] == cid)
     tol = R.claim_tolerance(c)
     for i, cs in enumerate(c["cases"]):
         value = R._number(cs[side])
         if value and math.isfinite(value) and \
-                R._side_tolerance(tol, side, cs, cs) < REAL_CHANGE * abs(value) / 10:
+                R._side_tolerance(tol, side, cs, cs) <= REAL_CHANGE * abs(value) / 5:
             return cid, i, side
     raise AssertionError(f"no case of {cid} with a tight {side}")
 

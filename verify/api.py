@@ -178,8 +178,11 @@ def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, see
         specs = list(DEFAULT_GRAPHS)
         graphs = [builtin_graph(g) for g in specs]
     else:
-        graphs = [graphs] if isinstance(graphs, (str, Path)) or hasattr(graphs, "nodes") \
-            else list(graphs)
+        from verify.graph import Graph
+
+        single = isinstance(graphs, (str, Path, Graph)) or type(graphs).__module__.startswith(
+            "networkx")
+        graphs = [graphs] if single else list(graphs)
         specs = [str(g) if isinstance(g, (str, Path)) else getattr(g, "name", "graph")
                  for g in graphs]
     if not graphs:

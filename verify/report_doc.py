@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from verify.errors import InputError
-from verify.report import compact_json, readable_mode, to_json
+from verify.report import readable_mode, to_json
 
 __all__ = ["ReportContent", "SECTIONS", "markdown", "html_page", "latex_table",
            "write_report_dir", "check_report_dir", "REPORT_FILES", "MARKER"]
@@ -636,8 +636,3 @@ def write_report_dir(path, content, stage):
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
     return {name: target / name for name in REPORT_FILES} | {"figures": target / "figures"}
-
-
-def witness_json(claim):
-    """The witness as compact JSON (for tooltips and the API)."""
-    return compact_json(claim.get("witness"))
