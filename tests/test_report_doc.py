@@ -105,7 +105,7 @@ def test_violated_claim_shows_witness_beside_the_corrected_statement(content):
     block = page[page.index('id="claim-thm1.bound_M"'):]
     block = block[:block.index('id="claim-thm2.bound_W"')]
     assert "Witness" in block and "Corrected statement" in block
-    assert "M_c / sqrt(rho)" in block and "checked on every case: holds" in block
+    assert "M_c / sqrt(rho)" in block and "checked: holds" in block
     # the margin of the witness is computed from its two sides, not copied
     assert report_doc.fmt_number((9.53e-5 - 0.00208) / 9.53e-5) in block
     md = report_doc.markdown(content)
@@ -199,3 +199,17 @@ def test_folder_with_other_files_is_refused(tmp_path):
                                          (True, "True")])
 def test_numbers_are_formatted_without_inventing_values(value, text):
     assert report_doc.fmt_number(value) == text
+
+
+def test_corrected_statement_fares_by_its_cases_and_missing_values_are_not_failures():
+    base = {"corrected_statement": "||T|| < M_c / sqrt(rho)",
+            "corrected_holds_on_every_case": False}
+    cases = [{"verdict": "holds", "corrected_holds": True},
+             {"verdict": "violated", "corrected_holds": True},
+             {"verdict": "inconclusive", "corrected_holds": None}]
+    c = claim("thm1.bound_M", "violated", details=base, cases=cases)
+    assert report_doc._corrected(c)[1] == ("checked: holds on every evaluated case (2); "
+                                           "1 case(s) without values not checked")
+    cases[0]["corrected_holds"] = False
+    assert report_doc._corrected(c)[1].startswith("checked: FAILS on 1 of 2 evaluated cases")
+    assert report_doc._corrected(claim("x", details={})) is None

@@ -145,14 +145,27 @@ def summary_line(content):
 
 
 def _corrected(claim):
+    """(statement, how it fared) of a claim's corrected statement, or None. How it fared is
+    read off the cases (``corrected_holds`` True / False / absent), so that a case without
+    values (an undecided tail) is said to be unchecked, not failing."""
     d = claim.get("details") or {}
     statement = d.get("corrected_statement")
     if not statement:
         return None
-    held = d.get("corrected_holds_on_every_case")
-    how = ("checked on every case: holds" if held is True else
-           "checked on every case: does NOT hold everywhere" if held is False else
-           "checked")
+    cases = [c for c in claim.get("cases", []) if c.get("verdict") != "not_applicable"]
+    marks = [c.get("corrected_holds") for c in cases if "corrected_holds" in c]
+    failed = sum(m is False for m in marks)
+    held = sum(m is True for m in marks)
+    unchecked = len(cases) - held - failed
+    if not marks:
+        how = ("checked: holds" if d.get("corrected_holds_on_every_case") is True else
+               "checked by the claim (see its reason)")
+    elif failed:
+        how = f"checked: FAILS on {failed} of {held + failed} evaluated cases"
+    else:
+        how = f"checked: holds on every evaluated case ({held})"
+    if marks and unchecked:
+        how += f"; {unchecked} case(s) without values not checked"
     return statement, how
 
 
@@ -340,7 +353,7 @@ def _md_claim(c):
            f"- uses: {', '.join(c.get('uses', [])) or '-'}", ""]
     if c["verdict"] == "violated" and c.get("witness") is not None:
         out += ["**Witness** (the case where it fails):", "",
-                _md_table(("", ""), [(k, _cell(v)) for k, v in _witness_pairs(c["witness"])]),
+                _md_table(("field", "value"), [(k, _cell(v)) for k, v in _witness_pairs(c["witness"])]),
                 ""]
         corrected = _corrected(c)
         if corrected:
@@ -378,8 +391,8 @@ td.num { text-align: right; white-space: nowrap; font-variant-numeric: tabular-n
 .holds { color: #1a7f37; } .violated { color: #cf222e; } .inconclusive { color: #9a6700; }
 .not_applicable { color: #57606a; }
 .claim { border-left: 4px solid var(--line); padding: .2rem .8rem; margin: 1rem 0; }
-.claim.violated { border-color: #cf222e; } .claim.holds { border-color: #1a7f37; }
-.claim.inconclusive { border-color: #9a6700; }
+.claim-violated { border-color: #cf222e; } .claim-holds { border-color: #1a7f37; }
+.claim-inconclusive { border-color: #9a6700; }
 .pair { display: flex; flex-wrap: wrap; gap: 1rem; }
 .pair > div { flex: 1 1 20rem; min-width: 0; }
 .witness { background: #fff5f5; padding: .4rem .6rem; border-radius: 4px; }
@@ -390,7 +403,12 @@ figcaption { color: var(--muted); font-size: .85rem; }
 .muted { color: var(--muted); }
 @media print { body { max-width: none; font-size: 10pt; } .scroll { overflow: visible; }
   h2 { page-break-after: avoid; } a { color: inherit; text-decoration: none; } }
-@media (max-width: 40rem) { body { padding: .5rem; font-size: 14px; } }
+@media (max-width: 40rem) { body { padding: .5rem; font-size: 14px; }
+  /* on a phone the verdict table keeps claim, verdict, rigor, margin and reason; the
+     reference and coverage are in each claim's section below */
+  table.verdicts th:nth-child(2), table.verdicts td:nth-child(2),
+  table.verdicts th:nth-child(5), table.verdicts td:nth-child(5) { display: none; }
+  td code, th code { word-break: break-all; } }
 """
 
 
@@ -398,7 +416,7 @@ def _e(text):
     return html.escape(str(text), quote=True)
 
 
-def _html_table(header, rows, numeric=()):
+def _html_table(header, rows, numeric=(), cls=None):
     head = "".join(f"<th>{_e(h)}</th>" for h in header)
     body = []
     for row in rows:
@@ -410,7 +428,8 @@ def _html_table(header, rows, numeric=()):
                 cls = ' class="num"' if i in numeric else ""
                 cells.append(f"<td{cls}>{_e(cell)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return (f'<div class="scroll"><table><thead><tr>{head}</tr></thead><tbody>'
+    table = f'<table class="{cls}">' if cls else "<table>"
+    return (f'<div class="scroll">{table}<thead><tr>{head}</tr></thead><tbody>'
             + "".join(body) + "</tbody></table></div>")
 
 
@@ -426,7 +445,7 @@ def _figure_html(f, inline=True):
     else:
         src = f"figures/{f.name}.png"
     return (f'<figure id="fig-{_e(f.name)}"><img src="{src}" alt="{_e(f.title)}" '
-            f'loading="lazy"><figcaption><b>{_e(f.title)}.</b> {_e(f.caption)}'
+            f'><figcaption><b>{_e(f.title)}.</b> {_e(f.caption)}'
             "</figcaption></figure>")
 
 
@@ -437,7 +456,7 @@ def verdict_table_html(content, link=True):
                if link else ("html", f"<code>{_e(c['id'])}</code>"))
         rows.append([cid, c.get("ref", ""), _verdict_html(c["verdict"]), c.get("rigor", ""),
                      short(c.get("coverage", ""), 90), fmt_margin(c), short(c.get("reason", ""))])
-    return _html_table(VERDICT_HEADER, rows, numeric=(5,))
+    return _html_table(VERDICT_HEADER, rows, numeric=(5,), cls="verdicts")
 
 
 def html_page(content, inline_figures=True):
@@ -493,7 +512,7 @@ def _findings_html(content):
 
 def _claim_html(c, figs, inline):
     v = c["verdict"]
-    parts = [f'<div class="claim {_e(v)}" id="claim-{_e(c["id"])}">',
+    parts = [f'<div class="claim claim-{_e(v)}" id="claim-{_e(c["id"])}">',
              f'<h3><code>{_e(c["id"])}</code>: <span class="verdict {_e(v)}">{_e(v)}</span> '
              f'<span class="muted">({_e(c.get("rigor", ""))})</span></h3>',
              f'<p><i>{_e(c.get("ref", ""))}.</i> {_e(c.get("statement", ""))}</p>',
@@ -502,8 +521,8 @@ def _claim_html(c, figs, inline):
              f'<b>Method:</b> {_e(c.get("method", "") or "-")}. <b>Margin:</b> '
              f'{_e(fmt_margin(c))}. <b>Uses:</b> {_e(", ".join(c.get("uses", [])) or "-")}.</p>']
     if v == "violated" and c.get("witness") is not None:
-        witness = _html_table(("", ""), [(k, _cell(val)) for k, val in
-                                         _witness_pairs(c["witness"])], numeric=(1,))
+        witness = _html_table(("field", "value"), [(k, _cell(val)) for k, val in
+                                         _witness_pairs(c["witness"])])
         corrected = _corrected(c)
         right = (f'<div class="corrected"><b>Corrected statement</b> ({_e(corrected[1])}):'
                  f"<p>{_e(corrected[0])}</p></div>") if corrected else ""
