@@ -13,6 +13,15 @@ def make_model(A, B, C=None, E=None, name="test"):
     return AgentModel.from_matrices(A, B, C, E, name=name)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def one_blas_thread():
+    """The tests run as the command does: one BLAS thread (see verify.threads)."""
+    from verify.threads import limited_blas
+
+    with limited_blas():
+        yield
+
+
 @pytest.fixture
 def paper():
     from verify.model import builtin_model

@@ -62,3 +62,44 @@ def test_cli_is_quiet_off_a_terminal(capsys):
     assert code == 0
     assert "\r" not in captured.err and "claims" not in captured.err  # no bar in a pipe
     assert "are.P" in captured.out
+
+
+def test_blas_thread_limit_from_the_environment(monkeypatch):
+    from verify import threads
+    from verify.errors import InputError
+
+    monkeypatch.delenv(threads.ENV, raising=False)
+    assert threads.blas_thread_limit() == 1
+    monkeypatch.setenv(threads.ENV, "all")
+    assert threads.blas_thread_limit() is None
+    monkeypatch.setenv(threads.ENV, "2")
+    assert threads.blas_thread_limit() == 2
+    for bad in ("0", "-1", "many"):
+        monkeypatch.setenv(threads.ENV, bad)
+        with pytest.raises(InputError, match=threads.ENV):
+            threads.blas_thread_limit()
+
+
+def test_the_limit_applies_inside_and_is_restored(monkeypatch):
+    from threadpoolctl import threadpool_info
+
+    from verify import threads
+
+    # the tests themselves run under one thread (conftest), so ask for two here: the limit
+    # must be what the variable says inside, and the outer one again after
+    monkeypatch.setenv(threads.ENV, "2")
+    before = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    with threads.limited_blas():
+        inside = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    after = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    assert inside and all(n == 2 for n in inside) and before != inside
+    assert after == before
+
+
+def test_a_bad_thread_setting_is_one_error_line(monkeypatch, capsys):
+    from verify import cli, threads
+
+    monkeypatch.setenv(threads.ENV, "zero")
+    assert cli.main(["list"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: VERIFY_BLAS_THREADS: ") and len(err.splitlines()) == 1

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from verify import claims as _claims
 from verify import progress
+from verify.threads import with_limited_blas
 from verify.errors import InputError
 from verify.workspace import Selection, Workspace, default_cases
 
@@ -282,6 +283,7 @@ class RunResult:
                 f"{figs}</div>")
 
 
+@with_limited_blas
 def run(sel=None, *, on_result=None, quiet=True, command=None, **kwargs):
     """Run the claims of a selection.
 
@@ -359,6 +361,7 @@ class NormsResult:
         return _html_table(keys, rows, numeric=(2, 3, 4, 5))
 
 
+@with_limited_blas
 def compute_norms(sel=None, *, protocols=("full", "partial"), quiet=True, command=None, **kwargs):
     """The norms themselves (``verify norms``): one record per (protocol, graph, rho, delta).
 
@@ -433,6 +436,7 @@ def _gammas(gamma):
     return out
 
 
+@with_limited_blas
 def design_for_target(gamma, sel=None, *, protocols=("full", "partial"), workspace=None, **kwargs):
     """The smallest rho (and, for Protocol 2, the delta) with true ||T_{w x-bar}||_H2 < gamma,
     beside the rho the paper's bound (and the corrected bound) would prescribe.
@@ -496,6 +500,7 @@ class ReportResult:
 DEFAULT_REPORT_GAMMA = (0.1, 0.01)
 
 
+@with_limited_blas
 def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=True,
            command=None, **kwargs):
     """Run the claims (or take a :class:`RunResult`) and write a report folder: results.json,
@@ -609,6 +614,7 @@ def _design_note(gammas):
 
 # ----------------------------------------------------------------------------- reproduce
 
+@with_limited_blas
 def reproduce_baseline(baseline, *, out=None, err=None, quiet=True):
     """Re-run what a results document recorded and compare (``verify reproduce``).
 

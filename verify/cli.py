@@ -305,7 +305,10 @@ def main(argv=None, out=None):
         except _VersionRequested:
             out.write(f"verify {verify.__version__}\n")
             return 0
-        return COMMANDS[args.command](args, out)
+        from verify.threads import limited_blas
+
+        with limited_blas():
+            return COMMANDS[args.command](args, out)
     except InputError as exc:
         sys.stderr.write(f"error: {_one_line(exc)}\n")
         return 2

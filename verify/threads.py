@@ -1,0 +1,70 @@
+"""BLAS threads: one by default, because the toolkit's matrices are small.
+
+Every dense matrix here has at most a few hundred rows (an agent of order n times N - 1
+agents, twice that for Protocol 2). At that size a multi-threaded BLAS gains nothing, and on a
+busy machine its threads spin waiting for each other: a Monte Carlo claim measured 8 s with one
+OpenBLAS thread and 51 s with two, on two cores with one other job running. So the command
+line, the Python interface and the tests run with one BLAS thread unless
+``VERIFY_BLAS_THREADS`` says otherwise (an integer >= 1, or ``all`` to leave the BLAS alone).
+The limit is set with threadpoolctl for the duration of a call and restored afterwards.
+"""
+
+import contextlib
+import functools
+import os
+
+from verify.errors import InputError
+
+__all__ = ["ENV", "blas_thread_limit", "limited_blas", "with_limited_blas"]
+
+#: The environment variable that sets the number of BLAS threads.
+ENV = "VERIFY_BLAS_THREADS"
+#: The default: one thread (see the module docstring for why).
+DEFAULT_THREADS = 1
+
+
+def blas_thread_limit():
+    """The number of BLAS threads to use, or None for no limit.
+
+    Raises
+    ------
+    InputError
+        ``VERIFY_BLAS_THREADS`` is neither an integer >= 1 nor ``all``.
+    """
+    text = os.environ.get(ENV, "").strip()
+    if not text:
+        return DEFAULT_THREADS
+    if text.lower() == "all":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise InputError(ENV, f"expected an integer >= 1 or 'all', got {text!r}")
+    return value
+
+
+@contextlib.contextmanager
+def limited_blas():
+    """Run the block with the BLAS thread limit of :func:`blas_thread_limit`."""
+    limit = blas_thread_limit()
+    if limit is None:
+        yield
+        return
+    import numpy  # noqa: F401 - loads the BLAS, so that threadpoolctl can find it
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=limit, user_api="blas"):
+        yield
+
+
+def with_limited_blas(function):
+    """Decorator: the call runs under :func:`limited_blas`."""
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        with limited_blas():
+            return function(*args, **kwargs)
+
+    return wrapper
