@@ -92,7 +92,8 @@ def test_the_limit_applies_inside_and_is_restored(monkeypatch):
     with threads.limited_blas():
         inside = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
     after = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
-    assert inside and all(n == 2 for n in inside) and before != inside
+    # (a BLAS built single-threaded stays at 1; every other one takes the limit)
+    assert inside and set(inside) <= {1, 2} and 2 in inside and before != inside
     assert after == before
 
 
