@@ -61,6 +61,21 @@ def test_predict_growing_ratio_and_its_crossing():
     assert d.crossing_rho == pytest.approx(2.5e9, rel=1e-8)
 
 
+def test_a_crossing_beyond_the_float_range_is_infinite_not_an_overflow():
+    # the ratio 1e-300 grows like rho^0.5: 1 is reached near rho = 1e6 * 1e600, past any
+    # float (seen on mimo4: the power overflowed and the claim was an internal error)
+    pts = series(lambda r: 1e-300 * r ** -0.5)
+    d = tail.predict(pts, _ratios(pts, 1.0, 1.0), 1.0)
+    assert d.kind == "ratio_grows" and d.crossing_rho == float("inf")
+    assert "beyond the float range" in d.argument
+    assert tail.crossing_rho(1e6, 0.5, 1.0) == pytest.approx(2e6, rel=1e-12)
+    # the equal-rates branch: a ratio growing like rho^1e-4 from 1e-3 (exp(6.9e4) overflows)
+    pts = series(lambda r: 1e-3 * r ** -(1 - 1e-4))
+    d = tail.predict(pts, _ratios(pts, 1.0, 1.0), 1.0)
+    assert d.kind == "ratio_constant" and d.verdict_hint == "inconclusive"
+    assert d.crossing_rho == float("inf")
+
+
 def test_predict_decaying_and_constant_ratios():
     pts = series(lambda r: 1.0 / r ** 1.5)
     assert tail.predict(pts, _ratios(pts, 10.0, 1.0), 1.0).kind == "ratio_decays"

@@ -35,6 +35,8 @@ References
    Academic Press, 1986 (fast and slow modes of high-gain loops).
 """
 
+import math
+import sys
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -226,11 +228,11 @@ def predict(points, ratios, bound_exponent, structural=None):
     # growth rates below the exponent's resolution are read as equal rates
     band = max(err, EXPONENT_TOL)
     if growth > band:
-        crossing = top[0] * (1 / r_top) ** (1 / growth)
+        crossing = crossing_rho(top[0], r_top, growth)
         return TailDecision("ratio_grows", "violated",
                             f"{rate}: the ratio grows like rho^{growth:.3g}, so the bound "
-                            f"fails from about rho = {crossing:.3g}", crossing_rho=crossing,
-                            **base)
+                            f"fails from about rho = {_fmt_rho(crossing)}",
+                            crossing_rho=crossing, **base)
     if growth < -band:
         return TailDecision("ratio_decays", "holds",
                             f"{rate}: the ratio decays like rho^{growth:.3g} from rho = "
@@ -240,17 +242,29 @@ def predict(points, ratios, bound_exponent, structural=None):
     # exact structural exponent equal to the bound's) and the ratio below 1 by a margin.
     exact = structural is not None and sdict["confirmed"] and growth == 0
     if growth > 0 and not exact:
-        crossing = top[0] * (1 / r_top) ** (1 / growth) if r_top < 1 else top[0]
+        crossing = crossing_rho(top[0], r_top, growth) if r_top < 1 else top[0]
         return TailDecision("ratio_constant", "inconclusive",
                             f"{rate}: the rates agree within {band:g}, but the estimated ratio "
                             f"still grows like rho^{growth:.2g} (ratio {r_top:.4g} at rho = "
-                            f"{top[0]:g}; it would reach 1 near rho = {crossing:.3g}): "
+                            f"{top[0]:g}; it would reach 1 near rho = {_fmt_rho(crossing)}): "
                             "not decided", limit_ratio=r_top, crossing_rho=crossing, **base)
     ok = r_top < 1 - RATIO_MARGIN
     return TailDecision("ratio_constant", "holds" if ok else "inconclusive",
                         f"{rate}: both decay at the same rate; the ratio tends to about "
                         f"{r_top:.4g}" + ("" if ok else f", not below 1 - {RATIO_MARGIN}"),
                         limit_ratio=r_top, **base)
+
+
+def crossing_rho(rho, ratio, growth):
+    """Where a ratio ``ratio`` at ``rho`` growing like rho^growth (growth > 0) reaches 1:
+    rho (1 / ratio)^(1 / growth), computed in logarithms; ``inf`` when that lies beyond the
+    floating-point range (a tiny growth: the power overflows a float)."""
+    log_rho = math.log(rho) + math.log(1 / ratio) / growth
+    return math.exp(log_rho) if log_rho < math.log(sys.float_info.max) else math.inf
+
+
+def _fmt_rho(rho):
+    return f"{rho:.3g}" if math.isfinite(rho) else "beyond the float range (> 1.8e308)"
 
 
 def search_tail(case_at, cases, bound_exponent, structural=None, rho_limit=RHO_LIMIT,
