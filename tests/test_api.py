@@ -44,6 +44,7 @@ def test_run_gives_results_documents_and_a_rich_display(notebook_run):
     assert run["thm1.sync"].verdict.value == "holds"
     assert run.exit_code in (0, 1, 3)
     doc = run.to_dict()
+    assert json.loads(json.dumps(doc, allow_nan=False)) == doc  # plain Python types
     schema = json.loads(resources.files("verify").joinpath(
         "schemas/results.schema.json").read_text())
     jsonschema.validate(json.loads(run.to_json()), schema)

@@ -163,12 +163,13 @@ def test_folder_is_written_whole_and_replaces_an_older_report(content, tmp_path)
         [*report_doc.REPORT_FILES, "figures", report_doc.MARKER])
     assert json.loads(files["results.json"].read_text())["schema"] == "verify.results/1"
     assert not (tmp_path / "stage").exists()
-    (out / "figures" / "stale-from-old-run.png").write_bytes(b"old")
+    old_figure = out / "figures" / "thm1.bound_M-paper-N3.png"
+    assert old_figure.is_file()
     report_doc.check_report_dir(out)  # an older report may be replaced
     stage = report_doc.staging_dir(out)
-    (stage / "figures").mkdir()
+    (stage / "figures").mkdir()  # the new run draws no figures
     report_doc.write_report_dir(out, content, stage)
-    assert not (out / "figures" / "stale-from-old-run.png").exists()  # not mixed
+    assert not old_figure.exists()  # nothing of the older report is mixed in
     leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".report.")]
     assert leftovers == []
     assert oct(os.stat(out / "report.html").st_mode & 0o044) == oct(0o044 & ~_umask())
@@ -178,6 +179,24 @@ def _umask():
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def test_an_older_report_holding_a_file_of_yours_is_refused(content, tmp_path):
+    out = tmp_path / "report"
+    report_doc.write_report_dir(out, content, tmp_path / "stage")
+    (out / "figures" / "my-notes.txt").write_text("keep me")
+    with pytest.raises(InputError, match="figures/my-notes.txt' was not written by verify"):
+        report_doc.check_report_dir(out)
+    assert (out / "figures" / "my-notes.txt").read_text() == "keep me"
+
+
+def test_an_internal_error_says_the_run_is_incomplete(content):
+    content.doc["claims"][1]["details"] = {"internal_error": True}
+    content.doc["claims"][1]["verdict"] = "inconclusive"
+    warning = report_doc.incomplete_warning(content)
+    assert "incomplete (exit code 4)" in warning and "lemma1.spectrum" in warning
+    assert warning in report_doc.html_page(content).replace("&#x27;", "'")
+    assert "inconclusive (toolkit failure)" in report_doc.markdown(content)
 
 
 def test_folder_with_other_files_is_refused(tmp_path):

@@ -249,10 +249,12 @@ class RunResult:
         return verdict_counts(self.results)
 
     def to_dict(self):
+        """The ``verify.results/1`` document in plain Python types (``json.dumps`` takes it;
+        non-finite numbers as the strings "inf", "-inf", "nan")."""
         from verify import report as _report
 
-        return _report.results_document(self.results, self.selection, self.command,
-                                        started=self.started)
+        return _report.jsonable(_report.results_document(self.results, self.selection,
+                                                          self.command, started=self.started))
 
     def to_json(self):
         from verify.report import to_json

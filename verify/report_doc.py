@@ -92,6 +92,10 @@ class ReportContent:
                 out.append((title, intro, cs, figs))
         return out
 
+    def internal_errors(self):
+        """The claims on which the toolkit itself failed (the run is incomplete: exit 4)."""
+        return [c["id"] for c in self.claims() if (c.get("details") or {}).get("internal_error")]
+
     def counts(self):
         counts = {}
         for c in self.claims():
@@ -142,6 +146,16 @@ def _counts_text(counts):
 def summary_line(content):
     n = len(content.claims())
     return f"{n} claims: {_counts_text(content.counts())}"
+
+
+def incomplete_warning(content):
+    """One sentence when the toolkit failed on some claims (exit 4), else ''."""
+    failed = content.internal_errors()
+    if not failed:
+        return ""
+    return (f"The run is incomplete (exit code 4): the toolkit itself failed on "
+            f"{', '.join(failed)} (internal error; reported inconclusive, which says nothing "
+            "about the paper). Please report it with results.json.")
 
 
 def _corrected(claim):
@@ -300,6 +314,8 @@ def markdown(content, figure_prefix="figures"):
            f"The paper: Liu, Saberi, Stoorvogel, Nojavanzadeh, *Scale-free H2 almost state "
            f"synchronization for homogeneous networks of non-introspective agents*. "
            f"{summary_line(content)}.", ""]
+    if incomplete_warning(content):
+        out += [f"> **{incomplete_warning(content)}**", ""]
     out += [_md_table(("input", "value"), inputs_summary(doc)), ""]
     out += _md_findings(content)
     out += ["## Verdicts", "",
@@ -334,12 +350,19 @@ def findings(content):
                   key=lambda c: order[c["verdict"]])
 
 
+def _finding_verdict(c):
+    if (c.get("details") or {}).get("internal_error"):
+        return "inconclusive (toolkit failure)"
+    return c["verdict"]
+
+
 def _md_findings(content):
     found = findings(content)
     if not found:
         return ["Every claim holds or does not apply.", ""]
     return ["## Findings", ""] + [
-        f"- **`{c['id']}` {c['verdict']}** ({c.get('ref', '')}): {short(c.get('reason'), 300)}"
+        f"- **`{c['id']}` {_finding_verdict(c)}** ({c.get('ref', '')}): "
+        f"{short(c.get('reason'), 300)}"
         for c in found] + [""]
 
 
@@ -401,6 +424,8 @@ figure { margin: 1rem 0; page-break-inside: avoid; break-inside: avoid; }
 figure img { max-width: 100%; height: auto; border: 1px solid var(--line); }
 figcaption { color: var(--muted); font-size: .85rem; }
 .muted { color: var(--muted); }
+.warning { background: #fff8c5; border: 1px solid #d4a72c; padding: .5rem .7rem;
+           border-radius: 4px; font-weight: 600; }
 @media print { body { max-width: none; font-size: 10pt; } .scroll { overflow: visible; }
   h2 { page-break-after: avoid; } a { color: inherit; text-decoration: none; } }
 @media (max-width: 40rem) { body { padding: .5rem; font-size: 14px; }
@@ -470,6 +495,8 @@ def html_page(content, inline_figures=True):
              "<p>The paper: Liu, Saberi, Stoorvogel, Nojavanzadeh, <i>Scale-free H2 almost state "
              "synchronization for homogeneous networks of non-introspective agents</i>. "
              f"<b>{_e(summary_line(content))}</b>.</p>",
+             (f'<p class="warning">{_e(incomplete_warning(content))}</p>'
+              if incomplete_warning(content) else ""),
              _html_table(("input", "value"), inputs_summary(doc)), _findings_html(content),
              '<h2 id="verdicts">Verdicts</h2>', verdict_table_html(content),
              '<p class="muted">Margin: (rhs - lhs) / |rhs| at the worst case (positive: holds by '
@@ -504,7 +531,7 @@ def _findings_html(content):
         return "<p>Every claim holds or does not apply.</p>"
     items = "".join(
         f'<li><a href="#claim-{_e(c["id"])}"><code>{_e(c["id"])}</code></a> '
-        f'<span class="verdict {_e(c["verdict"])}">{_e(c["verdict"])}</span> '
+        f'<span class="verdict {_e(c["verdict"])}">{_e(_finding_verdict(c))}</span> '
         f'<span class="muted">({_e(c.get("ref", ""))})</span>: {_e(short(c.get("reason"), 300))}'
         "</li>" for c in found)
     return f'<h2 id="findings">Findings</h2><ul>{items}</ul>'
@@ -604,14 +631,31 @@ def check_report_dir(path):
     p = Path(text)
     if p.exists() and not p.is_dir():
         raise InputError("--out", f"expected a folder, got the file {text!r}")
-    if p.is_dir() and any(p.iterdir()) and not (p / MARKER).is_file():
-        raise InputError("--out", f"{text!r} exists and is not a verify report folder (it has "
-                         "other files; give a new or empty folder, or an older report's)")
+    if p.is_dir() and any(p.iterdir()):
+        if not (p / MARKER).is_file():
+            raise InputError("--out", f"{text!r} exists and is not a verify report folder (it "
+                             "has other files; give a new or empty folder, or an older "
+                             "report's)")
+        extra = _files_not_written_by_verify(p)
+        if extra:
+            raise InputError("--out", f"{text!r} is an older report, but {extra[0]!r} was not "
+                             f"written by verify ({len(extra)} such file(s)); move them "
+                             "away, or give another folder (a report replaces its folder "
+                             "as a whole)")
     parent = p.absolute().parent
     while not parent.exists() and parent != parent.parent:
         parent = parent.parent
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
         raise InputError("--out", f"cannot create a folder in {str(parent)!r}")
+
+
+def _files_not_written_by_verify(folder):
+    listed = set()
+    for line in (folder / MARKER).read_text(encoding="utf-8", errors="replace").splitlines():
+        if line.startswith("file: "):
+            listed.add(line[len("file: "):])
+    found = sorted(str(f.relative_to(folder)) for f in folder.rglob("*") if f.is_file())
+    return [f for f in found if f != MARKER and f not in listed]
 
 
 def staging_dir(path):
@@ -631,11 +675,14 @@ def write_report_dir(path, content, stage):
     """
     stage = Path(stage)
     texts = {"results.json": to_json(content.doc), "report.md": markdown(content),
-             "report.html": html_page(content), "claims.tex": latex_table(content),
-             MARKER: "written by verify report; the folder is replaced as a whole by the next "
-                     "report written here\n"}
+             "report.html": html_page(content), "claims.tex": latex_table(content)}
     for name, text in texts.items():
         (stage / name).write_text(text, encoding="utf-8")
+    written = sorted(str(f.relative_to(stage)) for f in stage.rglob("*") if f.is_file())
+    (stage / MARKER).write_text(
+        "written by verify report; the next report written here replaces the folder as a "
+        "whole, and refuses to if it holds files not listed here\n"
+        + "".join(f"file: {name}\n" for name in written), encoding="utf-8")
     mode = readable_mode()
     for f in stage.rglob("*"):
         os.chmod(f, mode | 0o111 if f.is_dir() else mode)
