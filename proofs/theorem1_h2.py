@@ -222,7 +222,7 @@ def thm1_W2(ws):
         coverage=f"{len(values)} graph(s), eps in [0, 1] ({EPSILON_GRID_LABEL}): every "
                  "rho >= 1, rho -> infinity included as eps = 0",
         holds_reason="finite on every graph: " + "; ".join(
-            f"{g}: W2 = {v['upper']:.6g} at rho = {v['rho_at_sup']}" for g, v in values.items()),
+            f"{g}: W2 = {v['upper']:.6g} at rho = {v['rho_at_sup']:.4g}" for g, v in values.items()),
         details={"W2": values})
     res.margin, res.margin_kind = None, "relative"
     return res

@@ -401,3 +401,19 @@ def test_live_claims_are_drawn(tmp_path):
         claim_of(d, "thm1.h2_T3_B")["details"]["tail"]["paper-N3 / network"]["crossing_rho"])
     entry = claim_of(d, "thm1.W2")["details"]["W2"]["paper-N3"]
     assert recs["thm1.W2-paper-N3"].data["W2"] == entry["upper"]
+
+
+def test_a_flat_w2_curve_is_drawn_flat_not_zoomed_onto_its_noise():
+    # the oscillator's rho ||T2^-1|| is constant to 2e-6: an axis fitted to the data showed
+    # the enclosures' width as a jagged curve with an offset label (seen by a new user)
+    from verify import figures_misc
+    from verify.figure_files import new_figure
+
+    ax = new_figure().add_subplot()
+    values = [1.7371823, 1.7371800, 1.7371827]
+    ax.plot([1, 10, 100], values)
+    figures_misc._flat_y(ax, values)
+    lo, hi = ax.get_ylim()
+    assert lo == pytest.approx(1.7371813 * 0.9, rel=1e-6)
+    assert hi == pytest.approx(1.7371813 * 1.1, rel=1e-6)
+    assert not ax.yaxis.get_major_formatter().get_useOffset()

@@ -422,18 +422,35 @@ def _draw_tail(ax, panel, x_end):
         out["extrapolated"] = ext
     if crossing is not None:
         out["crossing_rho"] = crossing
-        ax.axvline(crossing, color=STYLE["violated"], ls="--", lw=1.3,
-                   label=f"bound fails from rho ~ {fmt(crossing, 3)} (fitted rates)", zorder=1)
+        first = first_violated_rho(panel)
+        out["first_violated_rho"] = first
+        label = (f"bound fails from rho ~ {fmt(crossing, 3)} (fitted rates)" if first is None
+                 or first >= crossing else f"fitted rates cross near rho ~ {fmt(crossing, 3)}"
+                 f" (violated already at rho = {fmt(first, 3)}, evaluated)")
+        ax.axvline(crossing, color=STYLE["violated"], ls="--", lw=1.3, label=label, zorder=1)
         ax.axvspan(crossing, x_end * X_MARGIN ** 2, color=STYLE["violated"], alpha=0.07, lw=0,
                    zorder=0)
     return out
 
 
-def _crossing_text(ax, crossing):
-    """'bound fails from rho ~ X' at the top of the crossing line, on the side with room."""
+def first_violated_rho(panel):
+    """The smallest evaluated rho where the paper's bound is violated, or None. The fitted
+    crossing comes from the last decade of the ladder; a violation evaluated before it is
+    what the reader must see first."""
+    bad = [r for s in panel.series.values() for r, d in zip(s.rho, s.verdict)
+           if d == "violated" and r is not None and math.isfinite(r)]
+    return min(bad) if bad else None
+
+
+def _crossing_text(ax, crossing, first=None):
+    """'bound fails from rho ~ X' at the top of the crossing line, on the side with room
+    (or, when a case before it is already violated, where the violation was evaluated)."""
     lo, hi = (math.log10(v) for v in ax.get_xlim())
     right_of_line = (math.log10(crossing) - lo) / (hi - lo) < CROSSING_TEXT_SIDE
-    ax.text(crossing, 0.985, f" bound fails from rho ~ {fmt(crossing, 3)} "
+    what = (f"bound fails from rho ~ {fmt(crossing, 3)}" if first is None or first >= crossing
+            else f"violated from rho = {fmt(first, 3)} (evaluated); fits cross ~ "
+                 f"{fmt(crossing, 3)}")
+    ax.text(crossing, 0.985, f" {what} "
             + ("\u2192 " if right_of_line else ""),
             transform=ax.get_xaxis_transform(), ha="left" if right_of_line else "right",
             va="top", fontsize=8.5, color=STYLE["violated"], fontweight="bold")
@@ -499,7 +516,7 @@ def draw_panel(ax, panel, spec, claim):
     ax.margins(y=0.08)
     ax.set_xlim(min(x_lo, crossing or x_lo) / X_MARGIN, x_end * X_MARGIN)
     if tail["crossing_rho"] is not None:
-        _crossing_text(ax, tail["crossing_rho"])
+        _crossing_text(ax, tail["crossing_rho"], tail.get("first_violated_rho"))
     ax.set_xlabel(r"$\rho$ (coupling gain, dimensionless)")
     ax.set_ylabel(spec.ylabel[panel.kind])
     ax.grid(True, which="major", alpha=0.3)

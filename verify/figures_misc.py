@@ -83,6 +83,24 @@ def w2_figures(claim, outdir, names):
     return records
 
 
+#: A curve whose values spread less than this (relative) is drawn as flat: its wiggles are
+#: the enclosures' width, and an axis zoomed onto them would show noise as structure.
+FLAT_RELATIVE_SPREAD = 1e-3
+#: The half-height of the y axis of a flat curve, relative to its value.
+FLAT_Y_HALF_HEIGHT = 0.1
+
+
+def _flat_y(ax, values):
+    """A y axis of +-10 % around a curve that is flat within its enclosures, in plain numbers
+    (no 1e-6 offset), with the spread said on the axes."""
+    mid = (max(values) + min(values)) / 2
+    ax.set_ylim(mid * (1 - FLAT_Y_HALF_HEIGHT), mid * (1 + FLAT_Y_HALF_HEIGHT))
+    ax.ticklabel_format(axis="y", style="plain", useOffset=False)
+    ax.text(0.5, 0.04, f"flat: every value within {fmt(max(values) / min(values) - 1, 2)} "
+            "(relative) of the others, about the enclosures' width",
+            transform=ax.transAxes, ha="center", fontsize=8.5, color="0.3")
+
+
 def _w2_figure(claim, graph, entry, pts, limit, outdir, names):
     fig = figure(8.0, 5.0)
     ax = fig.subplots()
@@ -108,6 +126,8 @@ def _w2_figure(claim, graph, entry, pts, limit, outdir, names):
     values = [v for v in [*hi, *(limit or ()), w2] if positive(v)]
     if values and max(values) / min(values) > LOG_Y_RATIO:
         log_scale(ax, x=False)
+    elif values and max(values) / min(values) - 1 < FLAT_RELATIVE_SPREAD:
+        _flat_y(ax, values)
     ax.set_xlabel(r"$\rho = 1/\epsilon$ (coupling gain, dimensionless)")
     ax.set_ylabel(r"$\rho\,\|T_2^{-1}\|_{H_\infty}$ $=\|(\sigma I - A_\epsilon)^{-1}\|_{H_\infty}$")
     ax.grid(True, which="major", alpha=0.3)
@@ -353,7 +373,7 @@ def _delta_marks(ax, dmax, use_ratio, lo, hi):
         out.append("Dashed green: delta = auto = delta_max / 2.")
     paper = PAPER_DELTA / dmax if use_ratio else PAPER_DELTA
     if lo <= paper <= hi:
-        share = f" ({100 * PAPER_DELTA / dmax:.0f}% of delta_max)" if dmax else ""
+        share = f" ({fmt(100 * PAPER_DELTA / dmax, 2)}% of delta_max)" if dmax else ""
         ax.axvline(paper, color=STYLE["violated"], ls=":", lw=1.3,
                    label=rf"$\delta$ = {PAPER_DELTA:g}, the paper's" + share.replace(
                        "delta_max", r"$\delta_{max}$"))
