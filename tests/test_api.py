@@ -92,3 +92,19 @@ def test_norms_design_and_report_from_the_same_session(notebook_run, tmp_path):
     assert "Verification report" in rep._repr_html_()
     assert json.loads((tmp_path / "report" / "results.json").read_text())["claims"] == \
         json.loads(notebook_run.to_json())["claims"]
+
+
+def test_reproduce_from_python_gives_differences_not_exit_codes(tmp_path, notebook_run):
+    doc = notebook_run.to_dict()
+    same = verify.reproduce_baseline(doc)
+    assert same.reproduces and same.exit_code == 0 and same.differences == []
+    assert "reproduces" in same._repr_html_() and json.dumps(same.to_dict())
+    changed = json.loads(json.dumps(doc))
+    case = next(c for c in changed["claims"] if c["id"] == "thm1.bound_M")["cases"][0]
+    case["lhs"] *= 1.01
+    diff = verify.reproduce_baseline(changed)
+    assert diff.exit_code == 1 and [d.field for d in diff.differences] == ["lhs"]
+    bad = tmp_path / "bad.json"
+    bad.write_text("not json")
+    with pytest.raises(InputError):
+        verify.reproduce_baseline(bad)

@@ -18,7 +18,7 @@ __version__ = "0.1.0"
 
 _API = ("load_model", "load_graph", "selection", "run", "compute_norms", "design_for_target",
         "make_report", "reproduce_baseline", "RunResult", "NormsResult", "DesignReport",
-        "ReportResult")
+        "ReportResult", "ReproduceResult")
 __all__ = ["__version__", *_API]
 
 

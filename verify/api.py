@@ -28,7 +28,7 @@ from verify.workspace import Selection, Workspace, default_cases
 
 __all__ = ["load_model", "load_graph", "selection", "run", "compute_norms",
            "design_for_target", "make_report", "reproduce_baseline", "RunResult",
-           "NormsResult", "DesignReport", "ReportResult"]
+           "NormsResult", "DesignReport", "ReportResult", "ReproduceResult"]
 
 # The names differ from the modules verify.norms, verify.design, verify.report and
 # verify.reproduce on purpose: a package attribute and a submodule cannot share a name.
@@ -616,15 +616,63 @@ def _design_note(gammas):
 
 # ----------------------------------------------------------------------------- reproduce
 
+@dataclass
+class ReproduceResult:
+    """What :func:`reproduce_baseline` found: the differences (empty: it reproduces), the
+    notes (version changes), and the new run's results document."""
+
+    differences: list
+    notes: list
+    new: dict
+
+    @property
+    def reproduces(self):
+        return not self.differences
+
+    @property
+    def exit_code(self):
+        return 0 if self.reproduces else 1
+
+    def to_dict(self):
+        return {"reproduces": self.reproduces, "notes": list(self.notes),
+                "differences": [d.to_dict() for d in self.differences]}
+
+    def __repr__(self):
+        head = ("reproduces the baseline" if self.reproduces else
+                f"{len(self.differences)} difference(s) from the baseline")
+        return "\n".join([f"<ReproduceResult: {head}>", *map(str, self.differences)])
+
+    def _repr_html_(self):
+        from verify.report_doc import _e
+
+        items = "".join(f"<li><code>{_e(d)}</code></li>" for d in self.differences)
+        notes = "".join(f"<li>{_e(n)}</li>" for n in self.notes)
+        head = ("reproduces the baseline" if self.reproduces else
+                f"{len(self.differences)} difference(s) from the baseline")
+        return f"<div><b>{_e(head)}</b><ul>{items}</ul><ul class='muted'>{notes}</ul></div>"
+
+
 @with_limited_blas
-def reproduce_baseline(baseline, *, out=None, err=None, quiet=True):
+def reproduce_baseline(baseline, *, on_result=None):
     """Re-run what a results document recorded and compare (``verify reproduce``).
+
+    Parameters
+    ----------
+    baseline : path-like or dict
+        A ``results.json`` or its parsed document.
+    on_result : callable, optional
+        Called with each re-run claim's Result.
 
     Returns
     -------
-    int
-        0 the run matches, 1 it differs (the differences are printed on ``out``).
+    ReproduceResult
+
+    Raises
+    ------
+    InputError
+        The baseline cannot be read or is not a valid ``verify.results/1`` document.
     """
     from verify import reproduce as _reproduce
 
-    return _reproduce.main(baseline, out or sys.stdout, err or sys.stderr, quiet=quiet)
+    new, differences, notes = _reproduce.reproduce(baseline, on_result=on_result)
+    return ReproduceResult(differences, notes, new)

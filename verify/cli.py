@@ -91,7 +91,10 @@ def build_parser():
                          "verdicts and values within the recorded tolerances")
     rpr.add_argument("--baseline", metavar="FILE", required=True,
                      help="a results.json (verify run --json, or a report's)")
-    rpr.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    rpr.add_argument("-q", "--quiet", action="store_true",
+                     help="print only the differences")
+    rpr.add_argument("--json", metavar="PATH", help="also write the new run's results "
+                     "document ('-': stdout)")
     des = sub.add_parser("design", help="the smallest rho (and delta) with true H2 < G, "
                          "beside what the paper's bound prescribes")
     _selection_flags(des)
@@ -232,9 +235,10 @@ def cmd_report(args, out):
 
 
 def cmd_reproduce(args, out):
-    from verify import api
+    from verify import reproduce
 
-    return api.reproduce_baseline(args.baseline, out=out, err=sys.stderr, quiet=args.quiet)
+    return reproduce.main(args.baseline, out, sys.stderr, quiet=args.quiet,
+                          new_json=args.json)
 
 
 def cmd_design(args, out):
