@@ -31,6 +31,7 @@ from pathlib import Path
 import pytest
 
 from verify import reproduce as R
+from verify import reproduce_compare as RC
 from verify.errors import InputError
 
 BASELINES = Path(__file__).parent / "baselines"
@@ -136,12 +137,12 @@ def _tight_cases(doc_):
     for c in doc_["claims"]:
         tol = R.claim_tolerance(c)
         for i, cs in enumerate(c["cases"]):
-            sides = [(abs(R._number(cs[s])), s) for s in R.SIDES if R._number(cs[s]) is not None
-                     and math.isfinite(R._number(cs[s]))]
+            sides = [(abs(RC._number(cs[s])), s) for s in R.SIDES if RC._number(cs[s]) is not None
+                     and math.isfinite(RC._number(cs[s]))]
             if not sides or max(sides)[0] == 0:
                 continue
             size, side = max(sides)
-            if R._side_tolerance(tol, side, cs, cs) < REAL_CHANGE * size / 2:
+            if RC._side_tolerance(tol, side, cs, cs) < REAL_CHANGE * size / 2:
                 out.append((c["id"], i, side))
                 break
     return out
@@ -154,9 +155,9 @@ def _one_percent_case(doc_, cid="thm1.bound_M", side="lhs"):
     c = next(c for c in doc_["claims"] if c["id"] == cid)
     tol = R.claim_tolerance(c)
     for i, cs in enumerate(c["cases"]):
-        value = R._number(cs[side])
+        value = RC._number(cs[side])
         if value and math.isfinite(value) and \
-                R._side_tolerance(tol, side, cs, cs) <= REAL_CHANGE * abs(value) / 5:
+                RC._side_tolerance(tol, side, cs, cs) <= REAL_CHANGE * abs(value) / 5:
             return cid, i, side
     raise AssertionError(f"no case of {cid} with a tight {side}")
 
@@ -201,8 +202,8 @@ def test_a_one_percent_change_is_caught_in_every_claim_with_numbers(ci_baseline)
 def test_a_value_changed_within_its_tolerance_reproduces(ci_baseline):
     cid, i, side = _one_percent_case(ci_baseline)
     c = next(c for c in ci_baseline["claims"] if c["id"] == cid)
-    tol = R._side_tolerance(R.claim_tolerance(c), side, c["cases"][i], c["cases"][i])
-    value = R._number(c["cases"][i][side])
+    tol = RC._side_tolerance(R.claim_tolerance(c), side, c["cases"][i], c["cases"][i])
+    value = RC._number(c["cases"][i][side])
     changed, _ = _perturbed(ci_baseline, cid, i, side, 1 + tol / abs(value) / 10)
     assert R.compare(changed, ci_baseline) == []
 
