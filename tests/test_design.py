@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from verify import design, protocols, riccati
+from verify import design, design_search, protocols, riccati
 from verify.errors import InputError, SolverError
 from verify.graph import builtin_graph
 from verify.model import builtin_model
@@ -62,7 +62,7 @@ def _value(out, output):
 
 
 def grid_point_below(protocol, rho):
-    grid = design.rho_grid(design.GRID_PER_DECADE[protocol], design.SCAN_CAP[protocol])
+    grid = design_search.rho_grid(design_search.GRID_PER_DECADE[protocol], design_search.SCAN_CAP[protocol])
     return max(g for g in grid if g < rho)
 
 
@@ -80,8 +80,8 @@ def test_bad_gamma_is_an_input_error(ws, bad):
 
 
 def test_gamma_as_text_is_accepted():
-    assert design.parse_gamma(" 0.1 ") == 0.1
-    assert design.parse_gamma(2) == 2.0
+    assert design_search.parse_gamma(" 0.1 ") == 0.1
+    assert design_search.parse_gamma(2) == 2.0
 
 
 def test_bad_protocol_and_output_are_input_errors(ws):
@@ -95,7 +95,7 @@ def test_bad_protocol_and_output_are_input_errors(ws):
 # the search
 
 
-@pytest.mark.parametrize("output", design.OUTPUTS)
+@pytest.mark.parametrize("output", design_search.OUTPUTS)
 def test_rho_true_meets_and_the_grid_point_below_does_not(ws, n3, output):
     gamma = 0.1
     res = design.design_one(ws, n3, "full", output, gamma)
@@ -107,10 +107,10 @@ def test_rho_true_meets_and_the_grid_point_below_does_not(ws, n3, output):
         _value(independent_h2("full", n3, res.rho_true), output), rel=AGREE)
     lo = res.bracket["lo"]
     assert _value(independent_h2("full", n3, lo), output) >= gamma
-    assert res.rho_true / lo - 1 <= design.RHO_REL_TOL["full"]
+    assert res.rho_true / lo - 1 <= design_search.RHO_REL_TOL["full"]
     below = grid_point_below("full", res.rho_true)
     assert below <= lo
-    grid = design.rho_grid(design.GRID_PER_DECADE["full"], below)
+    grid = design_search.rho_grid(design_search.GRID_PER_DECADE["full"], below)
     assert all(_value(independent_h2("full", n3, r), output) >= gamma for r in grid)
     assert "not proved monotone" in " ".join(res.notes)
 
@@ -118,7 +118,7 @@ def test_rho_true_meets_and_the_grid_point_below_does_not(ws, n3, output):
 def test_pairwise_needs_less_rho_than_x_bar(ws, n3):
     """The largest pairwise norm is below the stacked x-bar's on paper-N3 at every rho
     computed (x-bar stacks two differences), so its design rho is smaller."""
-    xbar, pair = (design.design_one(ws, n3, "full", o, 0.1) for o in design.OUTPUTS)
+    xbar, pair = (design.design_one(ws, n3, "full", o, 0.1) for o in design_search.OUTPUTS)
     assert pair.rho_true < xbar.rho_true
 
 
@@ -138,7 +138,7 @@ def test_not_met_below_a_small_cap(ws, n3):
 
 
 def _synthetic_point(rho, value):
-    return design.H2Point(rho, None, None, value, (value, value), value, (value, value),
+    return design_search.H2Point(rho, None, None, value, (value, value), value, (value, value),
                           (1, 2), "synthetic")
 
 
@@ -152,12 +152,12 @@ def test_refine_closes_the_bracket_on_synthetic_curves(wiggle):
         return _synthetic_point(rho, 2.0 / np.sqrt(rho) * (1 + wiggle * np.sin(3 * np.log(rho))))
 
     gamma = 0.1
-    grid = design.rho_grid(8, 1e8)
+    grid = design_search.rho_grid(8, 1e8)
     k = next(k for k, r in enumerate(grid) if 2.0 / np.sqrt(r) * (
         1 + wiggle * np.sin(3 * np.log(r))) < gamma)
     lo, hi = at(grid[k - 1]), at(grid[k])
-    assert design.meets(lo, "x-bar", gamma) is False and design.meets(hi, "x-bar", gamma)
-    lo, hi, steps = design.refine(at, lo, hi, "x-bar", gamma, rel_tol=1e-6)
+    assert design_search.meets(lo, "x-bar", gamma) is False and design_search.meets(hi, "x-bar", gamma)
+    lo, hi, steps = design_search.refine(at, lo, hi, "x-bar", gamma, rel_tol=1e-6)
     assert hi.value("x-bar") < gamma <= lo.value("x-bar")
     assert hi.rho / lo.rho - 1 <= 1e-6
     # straight: two steps (one each side of the crossing); wiggly: no worse than bisection
@@ -170,7 +170,7 @@ def test_refine_refuses_when_it_cannot_converge():
         return _synthetic_point(rho, 1 / rho)
 
     with pytest.raises(SolverError):
-        design.refine(at, at(5.0), at(20.0), "x-bar", 0.1, rel_tol=1e-3, max_steps=1)
+        design_search.refine(at, at(5.0), at(20.0), "x-bar", 0.1, rel_tol=1e-3, max_steps=1)
 
 
 def test_a_bad_bracket_is_refused():
@@ -182,10 +182,10 @@ def test_a_bad_bracket_is_refused():
 
 
 def test_in_band_gamma_is_not_counted_as_met():
-    p = design.H2Point(1.0, None, None, 0.1, (0.099, 0.101), 0.1, (0.099, 0.101), (1, 2), "")
-    assert design.meets(p, "x-bar", 0.1) is None
-    assert design.meets(p, "pairwise", 0.2) is True
-    assert design.meets(p, "pairwise", 0.05) is False
+    p = design_search.H2Point(1.0, None, None, 0.1, (0.099, 0.101), 0.1, (0.099, 0.101), (1, 2), "")
+    assert design_search.meets(p, "x-bar", 0.1) is None
+    assert design_search.meets(p, "pairwise", 0.2) is True
+    assert design_search.meets(p, "pairwise", 0.05) is False
 
 
 # ---------------------------------------------------------------------------------------------
@@ -241,7 +241,7 @@ def test_protocol2_design_and_delta(ws, n3):
     # the best delta of the grid is no worse than auto, and is what the grid says
     assert res.h2_at_delta_best <= res.h2_at_rho_true
     # on the paper's model H2 falls with delta: the best is the grid's edge, and it says so
-    assert res.delta_best_fraction == min(design.DESIGN_DELTA_FRACTIONS)
+    assert res.delta_best_fraction == min(design_search.DESIGN_DELTA_FRACTIONS)
     assert any("smaller delta may be better" in n for n in res.notes)
     # (at delta / delta_max = 1e-3 float64's CARE is refused: Q_rho from the workspace,
     # checked at two precisions there; the norm is still python-control's)
@@ -276,8 +276,8 @@ def test_nospan_graph_is_not_applicable():
     out = design.design(ws, 0.1)
     assert [r.status for r in out] == ["not_applicable"] * 4
     assert all("spanning tree" in r.reason for r in out)
-    recs = design.h2_against_delta(ws, g, 4.0)
-    assert len(recs) == len(design.DELTA_FRACTIONS)
+    recs = design_search.h2_against_delta(ws, g, 4.0)
+    assert len(recs) == len(design_search.DELTA_FRACTIONS)
     assert {r["status"] for r in recs} == {"not_applicable"}
     assert all(r["h2_xbar"] is None and "spanning tree" in r["reason"] for r in recs)
 
@@ -304,9 +304,9 @@ def test_a_numerical_failure_is_a_status_not_a_crash(monkeypatch, n3):
 
 def test_h2_against_delta_at_rho_4(ws, n3):
     rho = 4.0
-    recs = design.h2_against_delta(ws, n3, rho)
+    recs = design_search.h2_against_delta(ws, n3, rho)
     dmax, _ = ws.delta_max(rho)
-    assert [r["delta_over_delta_max"] for r in recs] == list(design.DELTA_FRACTIONS)
+    assert [r["delta_over_delta_max"] for r in recs] == list(design_search.DELTA_FRACTIONS)
     assert all(r["status"] == "ok" for r in recs), [r["reason"] for r in recs]
     assert all(np.isfinite(r["h2_xbar"]) and np.isfinite(r["h2_pairwise_max"]) for r in recs)
     assert all(r["delta"] == pytest.approx(r["delta_over_delta_max"] * dmax) for r in recs)
@@ -321,16 +321,16 @@ def test_h2_against_delta_at_rho_4(ws, n3):
 def test_h2_against_delta_beyond_delta_max_is_not_applicable(ws, n3):
     """Negative control: no Q_rho > 0 for delta above delta_max."""
     dmax, _ = ws.delta_max(4.0)
-    recs = design.h2_against_delta(ws, n3, 4.0, deltas=[0.5 * dmax, 1.5 * dmax])
+    recs = design_search.h2_against_delta(ws, n3, 4.0, deltas=[0.5 * dmax, 1.5 * dmax])
     assert [r["status"] for r in recs] == ["ok", "not_applicable"]
     assert recs[1]["h2_xbar"] is None
 
 
 def test_h2_against_delta_refuses_bad_input(ws, n3):
     with pytest.raises(InputError):
-        design.h2_against_delta(ws, n3, -1.0)
+        design_search.h2_against_delta(ws, n3, -1.0)
     with pytest.raises(InputError):
-        design.h2_against_delta(ws, n3, 4.0, fractions=[0.5, 1.0])
+        design_search.h2_against_delta(ws, n3, 4.0, fractions=[0.5, 1.0])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -350,10 +350,10 @@ def test_table_and_json(ws, n3):
 
 def test_grid_refuses_a_cap_below_one(ws, n3):
     with pytest.raises(InputError):
-        design.rho_grid(8, 0.5)
+        design_search.rho_grid(8, 0.5)
     with pytest.raises(InputError):
         design.design(ws, 0.1, cap=0.5)
-    assert design.rho_grid(2, 1e6)[-1] == 1e6 and design.rho_grid(8, 1.0) == (1.0,)
+    assert design_search.rho_grid(2, 1e6)[-1] == 1e6 and design_search.rho_grid(8, 1.0) == (1.0,)
 
 
 def test_grid_contains_the_claims_ladder():
@@ -361,7 +361,7 @@ def test_grid_contains_the_claims_ladder():
     from proofs.cases import SEARCH_RHO
     from proofs.theorem1_h2 import DIRECT_RHO_MAX
 
-    assert design.DIRECT_RHO_MAX == DIRECT_RHO_MAX
-    for protocol in design.PROTOCOLS:
-        grid = set(design.rho_grid(design.GRID_PER_DECADE[protocol], 1e6))
+    assert design_search.DIRECT_RHO_MAX == DIRECT_RHO_MAX
+    for protocol in design_search.PROTOCOLS:
+        grid = set(design_search.rho_grid(design_search.GRID_PER_DECADE[protocol], 1e6))
         assert set(SEARCH_RHO) <= grid
