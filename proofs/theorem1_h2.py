@@ -222,7 +222,8 @@ def thm1_W2(ws):
         coverage=f"{len(values)} graph(s), eps in [0, 1] ({EPSILON_GRID_LABEL}): every "
                  "rho >= 1, rho -> infinity included as eps = 0",
         holds_reason="finite on every graph: " + "; ".join(
-            f"{g}: W2 = {v['upper']:.6g} at rho = {v['rho_at_sup']:.4g}" for g, v in values.items()),
+            f"{g}: W2 = {v['upper']:.6g} at rho = {_fmt_rho_at(v['rho_at_sup'])}"
+            for g, v in values.items()),
         details={"W2": values})
     res.margin, res.margin_kind = None, "relative"
     return res
@@ -280,6 +281,15 @@ def _bound_M_structural(ws, key):
     lim = limit_coefficients(ws, next(g for g in ws.graphs if g.name == key[0]))
     c = lim["xbar"] if key[1] == "x-bar" else lim["pairwise_max"]
     return {"exponent": 0.5, "coefficient": c, "argument": STRUCTURAL_ARGUMENT}
+
+
+def _fmt_rho_at(rho):
+    """rho of W2's supremum: a number to 4 digits, or what the search recorded (``inf`` when
+    the supremum is the limit rho -> infinity)."""
+    try:
+        return f"{float(rho):.4g}"
+    except (TypeError, ValueError):
+        return str(rho)
 
 
 def _limit_phrase(corrected_tail):

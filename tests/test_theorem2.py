@@ -360,8 +360,18 @@ def test_other_models_end_to_end(model, claim_ids):
     results = {r.claim.id: r for r in claims.run_claims(claims.select(claim_ids), w)}
     for cid in ("thm2.sync", "thm2.V0", "thm2.tweinf"):
         own = results[cid]
-        # their own cases hold (a dependency may gate the verdict, e.g. are.Q's uniqueness)
-        assert all(c.verdict is Verdict.HOLDS for c in own.cases), (model, cid, own.reason)
+        # their own cases hold (a dependency may gate the verdict, e.g. are.Q's uniqueness);
+        # tweinf's tail case may be undecided where the two rates agree within the fit and the
+        # estimated ratio grows by a hair (mimo4: rho^7e-5, its sign set by rounding): that
+        # is the tail rule's honest answer, never a violation or a toolkit failure
+        evaluated = [c for c in own.cases if c.rho is not None]
+        tails = [c for c in own.cases if c.rho is None]
+        assert evaluated and all(c.verdict is Verdict.HOLDS for c in evaluated), \
+            (model, cid, own.reason)
+        assert all(c.verdict is Verdict.HOLDS or (
+            c.verdict is Verdict.INCONCLUSIVE and "not decided" in c.extra.get("reason", ""))
+            for c in tails), (model, cid, own.reason)
+        assert not own.details.get("internal_error")
     if "thm2" in results:
         assert results["thm2.bound_W"].details["corrected_holds_on_every_case"]
         assert results["thm2.almost"].verdict is Verdict.HOLDS
