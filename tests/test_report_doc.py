@@ -98,6 +98,9 @@ def test_html_is_well_formed_self_contained_and_shows_every_verdict(content):
         assert c["id"] in text and c["verdict"] in text
     assert "<tag>" not in page and "&lt;tag&gt;" in page  # reasons are escaped
     assert 'name="viewport"' in page and "@media print" in page
+    assert page.count('<table class="verdicts">') == 1  # the phone styles find it
+    assert all(t in ("<table>", '<table class="verdicts">')
+               for t in re.findall(r"<table[^>]*>", page))
 
 
 def test_violated_claim_shows_witness_beside_the_corrected_statement(content):

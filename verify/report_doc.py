@@ -433,7 +433,7 @@ figcaption { color: var(--muted); font-size: .85rem; }
      reference and coverage are in each claim's section below */
   table.verdicts th:nth-child(2), table.verdicts td:nth-child(2),
   table.verdicts th:nth-child(5), table.verdicts td:nth-child(5) { display: none; }
-  td code, th code { word-break: break-all; } }
+  td code, th code { overflow-wrap: anywhere; } }
 """
 
 
@@ -441,7 +441,7 @@ def _e(text):
     return html.escape(str(text), quote=True)
 
 
-def _html_table(header, rows, numeric=(), cls=None):
+def _html_table(header, rows, numeric=(), table_class=None):
     head = "".join(f"<th>{_e(h)}</th>" for h in header)
     body = []
     for row in rows:
@@ -453,7 +453,7 @@ def _html_table(header, rows, numeric=(), cls=None):
                 cls = ' class="num"' if i in numeric else ""
                 cells.append(f"<td{cls}>{_e(cell)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    table = f'<table class="{cls}">' if cls else "<table>"
+    table = f'<table class="{table_class}">' if table_class else "<table>"
     return (f'<div class="scroll">{table}<thead><tr>{head}</tr></thead><tbody>'
             + "".join(body) + "</tbody></table></div>")
 
@@ -481,7 +481,7 @@ def verdict_table_html(content, link=True):
                if link else ("html", f"<code>{_e(c['id'])}</code>"))
         rows.append([cid, c.get("ref", ""), _verdict_html(c["verdict"]), c.get("rigor", ""),
                      short(c.get("coverage", ""), 90), fmt_margin(c), short(c.get("reason", ""))])
-    return _html_table(VERDICT_HEADER, rows, numeric=(5,), cls="verdicts")
+    return _html_table(VERDICT_HEADER, rows, numeric=(5,), table_class="verdicts")
 
 
 def html_page(content, inline_figures=True):
