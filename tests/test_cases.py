@@ -385,5 +385,6 @@ def test_corrected_phrase_never_calls_missing_evidence_a_failure():
         "holds on every evaluated case (1); 1 case(s) without values")
     assert corrected_phrase([case(True), case(False, rho=1e6), case(False)]) == \
         "FAILS at graph=g, rho=1e+06 and 1 more case(s)"
+    assert corrected_phrase([case(True), case(False, rho=2.0)]) == "FAILS at graph=g, rho=2"
     assert corrected_phrase([case(None, Verdict.INCONCLUSIVE)]) == "not evaluated on any case"
     assert corrected_phrase([case(False, Verdict.NOT_APPLICABLE)]) == "not evaluated on any case"
