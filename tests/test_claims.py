@@ -291,6 +291,21 @@ def test_statement_not_applicable_when_a_hypothesis_fails():
     assert r.verdict is NA and r.reason.startswith("a hypothesis fails: cond.x")
 
 
+def test_statement_names_the_condition_that_fails_before_other_not_applicable_uses():
+    # the cond.* hypothesis is named even when a step that did not apply comes first
+    thm = fake_claim("thm", uses=("s.a", "cond.x", "cond.y"))
+    r = claims.statement_result(thm, _done(s_a=NA, cond_x=NA, cond_y=NA), ("s.a",))
+    assert r.reason == "a hypothesis fails: cond.x: cond.x says so"
+    # without a cond.* among them, the first that did not apply
+    thm = fake_claim("thm", uses=("s.a", "s.b"))
+    r = claims.statement_result(thm, _done(s_a=NA, s_b=NA), ("s.a",))
+    assert r.reason == "a hypothesis fails: s.a: s.a says so"
+    thm = fake_claim("thm", uses=("cond.x", "cond.y", "s.a"))
+    r = claims.statement_result(thm, _done(cond_x=NA, cond_y=NA, s_a=H), ("s.a",))
+    assert r.reason == ("every claim it uses holds where its hypotheses hold (not applicable: "
+                        "cond.x, cond.y)")
+
+
 def test_select_orders_uses_first(registry):
     registry.update({"a": fake_claim("a"), "b": fake_claim("b", uses=("a",)),
                      "c": fake_claim("c", uses=("b",))})
@@ -626,3 +641,12 @@ def test_holding_beside_not_applicable_cases_says_where_it_does_not_apply():
     assert r.verdict is H
     assert r.reason == ("fine; not applicable on 1 case(s), first at graph=nospan: "
                         "no spanning tree")
+
+
+@pytest.mark.parametrize("claim_id, pattern, expected", [
+    ("thm1.sync", "thm1.*", True), ("thm1", "thm1.*", True), ("thm2.sync", "thm1.*", False),
+    ("thm", "thm1.*", False), ("thm1x", "thm1.*", False), ("thm1.sync", "thm1.sync", True),
+    ("thm1", "thm1", True), ("thm1", "thm1.sync", False)])
+def test_matches_takes_the_statement_with_its_steps_and_nothing_else(claim_id, pattern,
+                                                                      expected):
+    assert claims.matches(claim_id, pattern) is expected

@@ -88,6 +88,36 @@ def test_predict_decaying_and_constant_ratios():
     assert d.kind == "ratio_constant" and d.verdict_hint == "inconclusive"
 
 
+def test_predict_equal_rates_growing_by_a_hair_is_not_decided():
+    # lhs ~ 0.6 rho^-(1 - 1e-3): rates equal within EXPONENT_TOL, ratio still growing
+    pts = series(lambda r: 0.6 * r ** -(1 - 1e-3))
+    d = tail.predict(pts, _ratios(pts, 1.0, 1.0), 1.0)
+    top_rho, top_ratio = max(_ratios(pts, 1.0, 1.0))
+    assert d.kind == "ratio_constant" and d.verdict_hint == "inconclusive"
+    assert d.limit_ratio == top_ratio
+    assert d.crossing_rho == pytest.approx(tail.crossing_rho(top_rho, top_ratio, d.growth))
+    assert "not decided" in d.argument and f"at rho = {top_rho:g}" in d.argument
+    # a ratio already at or above 1 crosses where it stands
+    pts = series(lambda r: 1.2 * r ** -(1 - 1e-3))
+    d = tail.predict(pts, _ratios(pts, 1.0, 1.0), 1.0)
+    assert d.verdict_hint == "inconclusive" and d.crossing_rho == top_rho
+
+
+def test_predict_structural_rate_equal_to_the_bound_holds_without_a_crossing():
+    # growth = 0 exactly (a confirmed structural exponent equal to the bound's): no division
+    # by zero, and the ratio's limit decides
+    pts = series(lambda r: 0.5 / r)
+    s = {"exponent": 1.0, "coefficient": 0.5, "argument": "test"}
+    d = tail.predict(pts, _ratios(pts, 1.0, 1.0), 1.0, structural=s)
+    assert d.growth == 0 and d.kind == "ratio_constant" and d.verdict_hint == "holds"
+    assert d.crossing_rho is None
+
+
+def test_finite_crossings_are_printed_as_numbers():
+    assert tail._fmt_rho(2e6) == "2e+06"
+    assert tail._fmt_rho(float("inf")).startswith("beyond the float range")
+
+
 def test_predict_uses_and_checks_a_structural_rate():
     pts = series(lambda r: 2.0 / np.sqrt(r) * (1 + 1 / r))
     s = {"exponent": 0.5, "coefficient": 2.0, "argument": "test"}

@@ -238,10 +238,10 @@ def predict(points, ratios, bound_exponent, structural=None):
                             f"{rate}: the ratio decays like rho^{growth:.3g} from rho = "
                             f"{fit.window[0]:g} on", **base)
     # Equal rates within the resolution: a ratio that still grows, however slowly, crosses
-    # 1 eventually, so "holds" needs the rate not to grow (growth <= 0 as estimated, or an
-    # exact structural exponent equal to the bound's) and the ratio below 1 by a margin.
-    exact = structural is not None and sdict["confirmed"] and growth == 0
-    if growth > 0 and not exact:
+    # 1 eventually, so "holds" needs the rate not to grow (growth <= 0 as estimated; a
+    # confirmed structural exponent equal to the bound's gives growth = 0 exactly) and the
+    # ratio below 1 by a margin.
+    if growth > 0:
         crossing = crossing_rho(top[0], r_top, growth) if r_top < 1 else top[0]
         return TailDecision("ratio_constant", "inconclusive",
                             f"{rate}: the rates agree within {band:g}, but the estimated ratio "
