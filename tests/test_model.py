@@ -622,12 +622,17 @@ def test_statespace_splits_inputs():
     np.testing.assert_array_equal(model.B, [[0], [1]])
     np.testing.assert_array_equal(model.E, [[1, 2], [3, 4]])
     assert model.name == sys.name
+    # without m every input is u and the disturbance enters where the control does (E = B)
+    both = AgentModel.from_statespace(sys, None)
+    np.testing.assert_array_equal(both.B, [[0, 1, 2], [1, 3, 4]])
+    np.testing.assert_array_equal(both.E, both.B)
 
 
 def test_statespace_refusals():
     good = builtin_model("paper").to_statespace()
     nonzero_d = control.StateSpace(good.A, good.B, good.C, [[0.0, 0.5]])
     raises_for("model.D", nonzero_d, 1, call=AgentModel.from_statespace, match="zero")
+    raises_for("model.D", nonzero_d, None, call=AgentModel.from_statespace, match="zero")
     for m in (0, 2, -1, 1.0, True, "1"):
         raises_for("m", good, m, call=AgentModel.from_statespace)
     discrete = control.StateSpace(good.A, good.B, good.C, good.D, 0.1)

@@ -65,15 +65,6 @@ def load_model(spec="paper", m=None):
     if isinstance(spec, AgentModel):
         return spec
     if type(spec).__name__ == "StateSpace" and "control" in type(spec).__module__:
-        if m is None:
-            import control
-            import numpy as np
-
-            if np.asarray(spec.D).size and np.any(np.asarray(spec.D) != 0):
-                raise InputError("model.D", "expected a zero feedthrough (y = C x)")
-            both = control.ss(spec.A, np.hstack([spec.B, spec.B]), spec.C, 0, dt=spec.dt)
-            return AgentModel.from_statespace(both, spec.B.shape[1],
-                                              name=getattr(spec, "name", None) or "custom")
         return AgentModel.from_statespace(spec, m)
     if m is not None:
         raise InputError("m", "only for a control.StateSpace model")

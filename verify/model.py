@@ -447,16 +447,17 @@ class AgentModel:
                                   inputs=inputs)
 
     @classmethod
-    def from_statespace(cls, sys: Any, m: int, name: str | None = None) -> AgentModel:
+    def from_statespace(cls, sys: Any, m: int | None, name: str | None = None) -> AgentModel:
         """Build a model from a continuous-time ``control.StateSpace`` ``(A, [B E], C, 0)``.
 
         Parameters
         ----------
         sys : control.StateSpace
             Continuous-time (``dt`` 0 or None) with zero feedthrough D.
-        m : int
+        m : int or None
             Number of control inputs: the first m inputs are u, the other ones (at least one)
-            are the disturbances w.
+            are the disturbances w. ``None``: every input is u and the disturbance enters
+            where the control does (E = B, as in the paper's example).
         name : str, optional
             Model name; by default the system's name.
 
@@ -476,18 +477,18 @@ class AgentModel:
         if sys.isdtime(strict=True):
             raise InputError("model", f"expected a continuous-time system, got dt = {sys.dt!r}")
         inputs = sys.B.shape[1]
-        if isinstance(m, bool) or not isinstance(m, numbers.Integral) or not 1 <= m < inputs:
+        if m is not None and (isinstance(m, bool) or not isinstance(m, numbers.Integral)
+                              or not 1 <= m < inputs):
             raise InputError("m", f"expected an integer 1 <= m <= {inputs - 1} (the first m of "
                              f"the {inputs} inputs are u, the rest w), got {_show(m)}")
         D = np.asarray(sys.D, dtype=np.float64)
         if D.size and not np.all(D == 0):
             raise InputError("model.D", "expected a zero feedthrough (y = C x), got "
                              f"max |D_ij| = {np.max(np.abs(D))!r}")
-        m = int(m)
         name = name if name is not None else (getattr(sys, "name", None) or "custom")
         B_all = np.asarray(sys.B)
-        return cls(*_validated(name, np.asarray(sys.A), B_all[:, :m], np.asarray(sys.C),
-                               B_all[:, m:]))
+        B, E = (B_all, B_all) if m is None else (B_all[:, :int(m)], B_all[:, int(m):])
+        return cls(*_validated(name, np.asarray(sys.A), B, np.asarray(sys.C), E))
 
 
 def _import_control() -> Any:
