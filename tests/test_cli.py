@@ -171,7 +171,9 @@ def test_distinct_graphs_names_and_keys():
 
     a, b, c = (Graph.from_edges(3, e) for e in ([(2, 1), (3, 2)], [(2, 1), (3, 1)],
                                                [(2, 1), (3, 1, 2.0)]))
-    out = cli.distinct_graphs([a, b, c], ["x", "y", "z"])
+    from verify.api import distinct_graphs
+
+    out = distinct_graphs([a, b, c], ["x", "y", "z"])
     assert [g.name for g in out] == ["custom", "custom#2", "custom#3"]
     assert [g.key for g in out] == [a.key, b.key, c.key]
 

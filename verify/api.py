@@ -26,8 +26,8 @@ from verify.threads import with_limited_blas
 from verify.errors import InputError
 from verify.workspace import Selection, Workspace, default_cases
 
-__all__ = ["load_model", "load_graph", "selection", "run", "compute_norms",
-           "design_for_target", "make_report", "reproduce_baseline", "RunResult",
+__all__ = ["load_model", "load_graph", "distinct_graphs", "selection", "parse_gammas", "run",
+           "compute_norms", "design_for_target", "make_report", "reproduce_baseline", "RunResult",
            "NormsResult", "DesignReport", "ReportResult", "ReproduceResult"]
 
 # The names differ from the modules verify.norms, verify.design, verify.report and
@@ -139,6 +139,27 @@ def _seed(seed):
     return int(seed)
 
 
+def distinct_graphs(graphs, specs):
+    """Refuse the same graph (same content, :attr:`Graph.key`) given twice; give graphs
+    that differ in content but share a name distinct names (the later ones ``NAME#2``,
+    ``NAME#3``, ...)."""
+    first, names, out = {}, set(), []
+    for graph, spec in zip(graphs, specs):
+        if graph.key in first:
+            raise InputError("--graph", f"the same graph was given twice: {first[graph.key]!r} "
+                             f"and {spec!r} have the same N and weighted edges (give each "
+                             "graph once)")
+        first[graph.key] = spec
+        name, k = graph.name, 1
+        while name in names:
+            k += 1
+            name = f"{graph.name}#{k}"
+        names.add(name)
+        out.append(graph if name == graph.name else graph.renamed(name))
+    return out
+
+
+
 def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, seed=0):
     """The selection a command runs on (the shared flags of the command line).
 
@@ -162,8 +183,6 @@ def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, see
     -------
     Selection
     """
-    from verify.cli import distinct_graphs
-
     if graphs is None:  # the paper's graphs by name, never a same-named file
         from verify.graph import builtin_graph
 
@@ -412,21 +431,22 @@ class DesignReport:
                             for d in (r.to_dict() for r in self.results)])
 
 
-def _gammas(gamma):
+def parse_gammas(gamma):
+    """Targets G from a number, a comma-separated string or a sequence, each parsed by
+    :func:`verify.design_search.parse_gamma`.
+
+    Raises
+    ------
+    InputError
+        ``--gamma``: an entry that is not a finite number > 0, or no entry at all.
+    """
+    from verify.design_search import parse_gamma
+
     values = gamma if isinstance(gamma, (list, tuple)) else (
         str(gamma).split(",") if isinstance(gamma, str) else [gamma])
-    out = []
-    for g in values:
-        try:
-            v = float(g)
-        except (TypeError, ValueError):
-            raise InputError("--gamma", f"expected numbers > 0, got {g!r}") from None
-        if isinstance(g, bool) or not (v > 0 and v < float("inf")):
-            raise InputError("--gamma", f"expected finite numbers > 0, got {g!r}")
-        out.append(v)
-    if not out:
+    if not values:
         raise InputError("--gamma", "expected at least one number")
-    return out
+    return [parse_gamma(g) for g in values]
 
 
 @with_limited_blas
@@ -445,7 +465,7 @@ def design_for_target(gamma, sel=None, *, protocols=("full", "partial"), workspa
     """
     from verify import design as _design
 
-    gammas = _gammas(gamma)
+    gammas = parse_gammas(gamma)
     sel = _as_selection(sel, kwargs) if workspace is None else workspace.selection
     ws = workspace or Workspace(sel)
     # an explicit delta (one number for every case) is the designer's and never replaced
@@ -516,7 +536,7 @@ def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=
     from verify import report_doc
 
     report_doc.check_report_dir(out)
-    gammas = _gammas(gamma) if gamma not in (None, (), []) else []
+    gammas = parse_gammas(gamma) if gamma not in (None, (), []) else []
     if not isinstance(result, RunResult):
         result = run(result, quiet=quiet, command=command, **kwargs)
     elif kwargs:

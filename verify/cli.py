@@ -134,26 +134,6 @@ def selection_from(args):
         raise
 
 
-def distinct_graphs(graphs, specs):
-    """Refuse the same graph (same content, :attr:`Graph.key`) given twice; give graphs
-    that differ in content but share a name distinct names (the later ones ``NAME#2``,
-    ``NAME#3``, ...)."""
-    first, names, out = {}, set(), []
-    for graph, spec in zip(graphs, specs):
-        if graph.key in first:
-            raise InputError("--graph", f"the same graph was given twice: {first[graph.key]!r} "
-                             f"and {spec!r} have the same N and weighted edges (give each "
-                             "graph once)")
-        first[graph.key] = spec
-        name, k = graph.name, 1
-        while name in names:
-            k += 1
-            name = f"{graph.name}#{k}"
-        names.add(name)
-        out.append(graph if name == graph.name else graph.renamed(name))
-    return out
-
-
 def explain_patterns(args):
     """The claim ids (or globs) of --explain, split on commas; [] when not given."""
     if not args.explain:
@@ -223,7 +203,7 @@ def cmd_report(args, out):
     from verify import api, report_doc
 
     report_doc.check_report_dir(args.out)
-    gammas = [] if args.gamma.strip().lower() == "none" else api._gammas(args.gamma)
+    gammas = [] if args.gamma.strip().lower() == "none" else api.parse_gammas(args.gamma)
     selection = selection_from(args)
     run = _print_table(lambda **kw: api.run(selection, command=_command(), **kw), out,
                        args.verbose, args.quiet)
@@ -246,9 +226,8 @@ def cmd_design(args, out):
 
     if args.json is not None:
         report.check_output_path(args.json, "--json")
-    gammas = api._gammas(args.gamma)
-    if args.claims and args.claims.strip(" ,"):
-        raise InputError("--claims", "not used by 'verify design' (it selects no claims)")
+    gammas = api.parse_gammas(args.gamma)
+    _refuse_claims(args, "design", "it designs rho for the selection")
     selection = selection_from(args)
     result = api.design_for_target(gammas, selection,
                                    protocols=tuple(args.protocol or ("full", "partial")))
@@ -262,13 +241,18 @@ def cmd_design(args, out):
     return 0
 
 
+def _refuse_claims(args, command, what):
+    """--claims is a shared selection flag, but some commands select no claims: say so rather
+    than ignore it."""
+    if args.claims and args.claims.strip(" ,"):
+        raise InputError("--claims", f"not used by 'verify {command}' ({what}; pick claims "
+                         "with 'verify run --claims')")
+
+
 def cmd_norms(args, out):
     from verify import api
 
-    if args.claims and args.claims.strip(" ,"):
-        # accepted by the shared selection flags, but norms select no claims: say so
-        raise InputError("--claims", "not used by 'verify norms' (it computes the norms of "
-                         "the selection; pick claims with 'verify run --claims')")
+    _refuse_claims(args, "norms", "it computes the norms of the selection")
     if args.json is not None:
         report.check_output_path(args.json, "--json")
     selection = selection_from(args)
