@@ -90,15 +90,13 @@ def load_graph(spec):
 
 
 def _rho_list(rho):
+    from verify.workspace import parse_rho_list
+
     if rho is None:
         return None
     if isinstance(rho, str):
-        from verify.workspace import parse_rho_list
-
         return parse_rho_list(rho)
     values = [rho] if isinstance(rho, (int, float)) else list(rho)
-    from verify.workspace import parse_rho_list
-
     return parse_rho_list(",".join(repr(float(v)) if _is_number(v) else str(v) for v in values))
 
 

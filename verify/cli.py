@@ -17,6 +17,7 @@ import sys
 import verify
 from verify import claims, report
 from verify.errors import InputError, VerifyError
+from verify.report import one_line
 
 
 class _Parser(argparse.ArgumentParser):
@@ -279,10 +280,6 @@ COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_
             "reproduce": cmd_reproduce, "design": cmd_design}
 
 
-def _one_line(text):
-    return " ".join(str(text).split())
-
-
 def main(argv=None, out=None):
     """Run the command line; returns the exit code (never raises, but for
     KeyboardInterrupt and SystemExit)."""
@@ -298,15 +295,15 @@ def main(argv=None, out=None):
         with limited_blas():
             return COMMANDS[args.command](args, out)
     except InputError as exc:
-        sys.stderr.write(f"error: {_one_line(exc)}\n")
+        sys.stderr.write(f"error: {one_line(exc)}\n")
         return 2
     except VerifyError as exc:
-        sys.stderr.write(f"error: {_one_line(exc)}\n")
+        sys.stderr.write(f"error: {one_line(exc)}\n")
         return 2
     except BrokenPipeError:
         return 0
     except Exception as exc:  # a bug of the toolkit outside the claims: say so, exit 4
-        sys.stderr.write(f"error: internal error: {type(exc).__name__}: {_one_line(exc)}\n")
+        sys.stderr.write(f"error: internal error: {type(exc).__name__}: {one_line(exc)}\n")
         return EXIT_INTERNAL
 
 

@@ -47,9 +47,7 @@ def check_output_path(path, flag="--json"):
         if not os.access(p, os.W_OK):
             raise InputError(flag, f"cannot write to {text!r}: permission denied")
         return  # a device or a pipe (e.g. /dev/null): written directly
-    folder = p.absolute().parent
-    while not folder.exists() and folder != folder.parent:
-        folder = folder.parent
+    folder = nearest_existing_folder(p)
     if not folder.is_dir():
         raise InputError(flag, f"cannot create {text!r}: {str(folder)!r} is not a directory")
     try:
@@ -67,6 +65,15 @@ def readable_mode():
     mask = os.umask(0)
     os.umask(mask)
     return 0o666 & ~mask
+
+
+def nearest_existing_folder(path):
+    """The nearest existing ancestor of ``path`` (the folder a new file or folder at ``path``
+    would be created in, once the missing folders on the way are made)."""
+    folder = Path(path).absolute().parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    return folder
 
 
 def write_atomic(path, text):
@@ -251,20 +258,21 @@ def _row_prefix(result):
             f"{result.rigor.value:<10} {_fmt_margin(result):>12}  ")
 
 
-def _one_line(text):
+def one_line(text):
+    """The text on one line: every run of whitespace (newlines included) one space."""
     return " ".join(str(text).split())
 
 
 def reason_cut(result, width=TABLE_WIDTH):
     """True when :func:`format_row` cuts the reason (and ends it in ``...``)."""
-    return len(_one_line(result.reason)) > max(width - len(_row_prefix(result)), 30)
+    return len(one_line(result.reason)) > max(width - len(_row_prefix(result)), 30)
 
 
 def format_row(result, width=TABLE_WIDTH, verbose=False):
     """One table row: id (marked ``*`` when it searched beyond the selection's rho),
     verdict, rigor, margin and the reason, cut at ``...`` to fit ``width``, or with
     ``verbose`` in full, wrapped under the reason column."""
-    reason = _one_line(result.reason)
+    reason = one_line(result.reason)
     row = _row_prefix(result)
     room = max(width - len(row), 30)
     if verbose:
@@ -335,7 +343,7 @@ def explain(result, width=100):
     search beyond the selection, witness as compact JSON)."""
     c = result.claim
     wrap = lambda label, text: textwrap.fill(  # noqa: E731
-        _one_line(text) or "-", width, initial_indent=f"  {label:<11}",
+        one_line(text) or "-", width, initial_indent=f"  {label:<11}",
         subsequent_indent=" " * 13, break_long_words=True, break_on_hyphens=False)
     mark = f" {BEYOND_MARK}" if searched_beyond(result) else ""
     lines = [f"== {c.id}{mark}: {result.verdict.value} ({result.rigor.value}) ==",

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from verify.errors import InputError
-from verify.report import readable_mode, to_json
+from verify.report import nearest_existing_folder, readable_mode, to_json
 
 __all__ = ["ReportContent", "SECTIONS", "markdown", "html_page", "latex_table",
            "write_report_dir", "check_report_dir", "REPORT_FILES", "MARKER"]
@@ -642,9 +642,7 @@ def check_report_dir(path):
                              f"written by verify ({len(extra)} such file(s)); move them "
                              "away, or give another folder (a report replaces its folder "
                              "as a whole)")
-    parent = p.absolute().parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
+    parent = nearest_existing_folder(p)
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
         raise InputError("--out", f"cannot create a folder in {str(parent)!r}")
 
@@ -683,10 +681,8 @@ def write_report_dir(path, content, stage):
         "written by verify report; the next report written here replaces the folder as a "
         "whole, and refuses to if it holds files not listed here\n"
         + "".join(f"file: {name}\n" for name in written), encoding="utf-8")
-    mode = readable_mode()
-    for f in stage.rglob("*"):
-        os.chmod(f, mode | 0o111 if f.is_dir() else mode)
-    os.chmod(stage, mode | 0o111)
+    # every file and figures/ already has a plain write's mode; only mkdtemp's folder is private
+    os.chmod(stage, readable_mode() | 0o111)
     target = Path(os.fspath(path)).absolute()
     old = None
     if target.exists():

@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from verify.errors import InputError, VerifyError
+from verify.report import one_line
 from verify.reproduce_compare import (ABSOLUTE_FLOOR, _number, DEFAULT_TOLERANCE, RELATIVE_FLOOR,
                                       REPRODUCE_KEY, SCHEMA, SIDES, Difference, Tolerance,
                                       claim_tolerance, compare, margin_tolerance,
@@ -307,10 +308,6 @@ def reproduce(baseline, on_result=None):
     return new, compare(doc, new), provenance_notes(doc, new)
 
 
-def _one_line(text):
-    return " ".join(str(text).split())
-
-
 def main(baseline_path, out=None, err=None, quiet=False, new_json=None):
     """``verify reproduce --baseline FILE``.
 
@@ -347,7 +344,7 @@ def main(baseline_path, out=None, err=None, quiet=False, new_json=None):
             report.check_output_path(new_json, "--json")
         new, diffs, notes = reproduce(baseline_path, on_result=progress)
     except VerifyError as exc:
-        err.write(f"error: {_one_line(exc)}\n")
+        err.write(f"error: {one_line(exc)}\n")
         return 2
     if new_json is not None:
         report.write_atomic(new_json, report.to_json(new))

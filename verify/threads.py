@@ -52,8 +52,11 @@ def limited_blas():
     if limit is None:
         yield
         return
-    import numpy  # noqa: F401 - loads the BLAS, so that threadpoolctl can find it
+    import importlib
+
     from threadpoolctl import threadpool_limits
+
+    importlib.import_module("numpy")  # loads the BLAS, so that threadpoolctl can find it
 
     with threadpool_limits(limits=limit, user_api="blas"):
         yield
