@@ -422,11 +422,9 @@ class DesignReport:
         return self.table()
 
     def _repr_html_(self):
-        from verify.report_doc import DESIGN_COLUMNS, _cell, _html_table
+        from verify.report_doc import design_table_html
 
-        return _html_table([h for _, h in DESIGN_COLUMNS],
-                           [[_cell(d.get(k)).replace("**", "") for k, _ in DESIGN_COLUMNS]
-                            for d in (r.to_dict() for r in self.results)])
+        return design_table_html([r.to_dict() for r in self.results])
 
 
 def parse_gammas(gamma):

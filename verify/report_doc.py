@@ -517,9 +517,7 @@ def html_page(content, inline_figures=True):
     if content.design:
         parts += ['<h2 id="design">Design: the rho a target H2 norm needs</h2>',
                   f"<p>{_e(content.design_note)}</p>",
-                  _html_table([h for _, h in DESIGN_COLUMNS],
-                              [[_cell(d.get(k)).replace("**", "") for k, _ in DESIGN_COLUMNS]
-                               for d in content.design])]
+                  design_table_html(content.design)]
     parts += ['<h2 id="provenance">Provenance</h2>',
               _html_table(("what", "value"), provenance_rows(doc)), "</body></html>"]
     return "\n".join(parts) + "\n"
@@ -535,6 +533,14 @@ def _findings_html(content):
         f'<span class="muted">({_e(c.get("ref", ""))})</span>: {_e(short(c.get("reason"), 300))}'
         "</li>" for c in found)
     return f'<h2 id="findings">Findings</h2><ul>{items}</ul>'
+
+
+def design_table_html(rows):
+    """The design table (dicts of ``verify.design`` results) as HTML (the Markdown bold of a
+    missed target dropped: the cell says "no")."""
+    return _html_table([h for _, h in DESIGN_COLUMNS],
+                       [[_cell(d.get(k)).replace("**", "") for k, _ in DESIGN_COLUMNS]
+                        for d in rows])
 
 
 def _claim_html(c, figs, inline):
