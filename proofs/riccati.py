@@ -364,14 +364,28 @@ UNIQUENESS_SEARCH_DECADES = 8
 
 def _unique_below(model, rho, delta):
     """The first delta / 10^k (k = 1..UNIQUENESS_SEARCH_DECADES) at which (arespecial3) has
-    exactly one positive definite solution (enumeration complete), or None."""
+    exactly one positive definite solution, or None.
+
+    A float64 count of one is confirmed in high precision before it is believed: as delta
+    shrinks the Hamiltonian's entries grow like delta^-2, and float64 eigenvectors can lose
+    solutions while the enumeration still looks complete (mimo4 at delta = 3e-5: 4 real
+    symmetric solutions in float64, 8 and two of them positive definite in mpmath). A model
+    too large for mpmath gets no confirmation and so no uniqueness from this search."""
     for k in range(1, UNIQUENESS_SEARCH_DECADES + 1):
         d = delta / 10**k
         count, pd, complete = _uniqueness(*riccati.care_data_Q(model, rho, d),
                                           (model, rho, d))
-        if complete and pd == 1:
+        if complete and pd == 1 and _confirmed_unique(model, rho, d):
             return d
     return None
+
+
+def _confirmed_unique(model, rho, delta):
+    if model.n > riccati_mp.MAX_ORDER:
+        return False
+    sols, complete = riccati_mp.all_symmetric_solutions_mp(model, rho, delta)
+    pd = [s for s in sols if np.linalg.eigvalsh(np.asarray(s, float))[0] > 0]
+    return complete and len(pd) == 1
 
 
 def _decay_fit(cases):

@@ -91,13 +91,30 @@ def test_are_P_two_positive_definite_solutions_would_be_violated():
     assert out.verdict is Verdict.VIOLATED
 
 
-def test_are_Q_mimo4_needs_a_much_smaller_delta():
-    # mimo4 (invariant zero at -1): at delta_max/2 there are two positive definite solutions
-    # (the second mirrors the zero to +1); a smaller delta makes Q_rho unique.
+def test_are_Q_mimo4_two_positive_definite_solutions_at_every_searched_delta():
+    # mimo4 (invariant zero at -1): two positive definite solutions at delta_max/2 (the second
+    # mirrors the zero to +1), and, in high precision, at every delta / 10^k of the search.
+    # float64 alone loses solutions at delta = 3e-5 and would call Q_rho unique there (an
+    # earlier version did): the search confirms a count of one in mpmath before believing it.
     result = claims.REGISTRY["are.Q"].check(workspace(builtin_model("mimo4"), [4.0], "auto"))
     (case,) = result.cases
     assert case.extra["positive_definite_solutions"] == 2
-    assert result.verdict is Verdict.HOLDS and case.extra["unique_below_delta"] <= 1e-4
+    assert result.verdict is Verdict.INCONCLUSIVE
+    assert case.extra["unique_below_delta"] is None
+    assert "at every delta / 10^k" in case.extra["reason"]
+
+
+def test_float64_enumeration_loses_mimo4_solutions_that_mpmath_finds():
+    from proofs import riccati as proof
+    from verify import riccati_mp
+
+    model, rho, d = builtin_model("mimo4"), 4.0, 3.02494e-05
+    sols, mp_complete = riccati_mp.all_symmetric_solutions_mp(model, rho, d)
+    positive = [s for s in sols if np.linalg.eigvalsh(np.asarray(s, float))[0] > 0]
+    assert mp_complete and len(sols) == 8 and len(positive) == 2
+    assert not proof._confirmed_unique(model, rho, d)
+    # the float64 count there is not trusted either way: the search no longer depends on it
+    assert proof._unique_below(model, rho, d * 10) is None
 
 
 def test_are_Q_high_precision_beyond_float64(paper):
