@@ -82,8 +82,8 @@ class HurwitzCertificate:
 def norm2_upper(M):
     """An upper bound on ||M||_2, sqrt(||M||_1 ||M||_inf), in O(n^2) instead of an SVD:
     every residual bound here needs an upper bound only."""
-    M = np.asarray(M, float)
-    return float(np.sqrt(np.abs(M).sum(axis=0).max() * np.abs(M).sum(axis=1).max()))
+    M = np.abs(np.asarray(M))
+    return float(np.sqrt(M.sum(axis=0).max() * M.sum(axis=1).max()))
 
 
 def residual_rounding_bound(A, Y, rhs_norm):
