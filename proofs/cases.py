@@ -10,11 +10,14 @@ say so in ``details["searched_beyond"]`` (the table marks the row).
 
 from verify import claims, conditions, tail
 from verify.claims import Case, Verdict
+from verify.tolerances import DENSE_MAX_N
 
 # The base ladder of the bound claims: where the search starts, not where it stops.
 SEARCH_RHO = tail.ladder(1e6)
-# network-size checks (dense n(N-1) matrices) only up to this N
-NETWORK_SIZE_MAX_N = 30
+# network-size checks (dense n(N-1) matrices) only up to this N; beyond it the norms and
+# Hurwitz certificates take the structured route (verify.kron_norms), other dense checks
+# say that they were not run
+NETWORK_SIZE_MAX_N = DENSE_MAX_N
 # relative error of a bound's constant (sums and products of SVD 2-norms)
 FINAL_BOUND_REL_ERROR = 1e-9
 
@@ -110,20 +113,18 @@ def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=N
     """The two cases of a final H2 bound (thm1.bound_M, thm2.bound_W): the stacked x-bar and
     the largest pairwise x_i - x_j (from the same Gramian), each against ``rhs`` and, as
     ``corrected_holds``, against the corrected bound."""
-    from verify.records import pairwise_h2
+    from verify.records import pairwise_max
 
     base = dict(extra or {})
     case = bound_case(graph.name, rho, (h2.value, h2.lower, h2.upper), rhs,
                       FINAL_BOUND_REL_ERROR * rhs,
                       extra={**base, "output": "x-bar (stacked, node N as reference)"})
-    scale = h2.residual / (1 - h2.certificate.residual)
-    vals, lo, hi = pairwise_h2(h2.gramian, h2.certificate.Y, scale, graph.N, n)
-    arg = max(vals, key=vals.get)
-    pair = bound_case(graph.name, rho, (vals[arg], lo[arg], hi[arg]), rhs,
+    arg, value, lo, hi, _, _ = pairwise_max(h2, graph.N, n)
+    pair = bound_case(graph.name, rho, (value, lo, hi), rhs,
                       FINAL_BOUND_REL_ERROR * rhs,
                       extra={**base, "output": f"pairwise x_{arg[0]} - x_{arg[1]} (the "
                                                "largest pair)", "pair": list(arg)})
-    for c, upper in ((case, h2.upper), (pair, hi[arg])):
+    for c, upper in ((case, h2.upper), (pair, hi)):
         c.extra.update({name: constant, "corrected_bound": corrected,
                         "corrected_holds": corrected_verdict(upper, corrected),
                         "ratio": c.lhs / rhs,

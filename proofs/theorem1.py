@@ -44,6 +44,8 @@ def _certificate_case(graph_name, rho, cert, what, matrix=None):
         case.lhs, case.verdict = -cert.decay_bound, Verdict.HOLDS
     elif cert.status == "unstable":
         case.verdict = Verdict.VIOLATED
+        if callable(matrix):
+            matrix = matrix()
         if matrix is not None:
             case.lhs = float(np.max(np.linalg.eigvals(matrix).real))
         case.extra["reason"] = (f"{what} has {cert.unstable_count} unstable mode(s) "
@@ -82,8 +84,14 @@ def sync_cases(ws, protocol="full"):
                                   extra={"reason": str(exc)}))
                 continue
             cases.append(_certificate_case(graph.name, rho, cert, "the sync-error loop",
-                                           ws.loop("full", graph, rho).proof.A))
+                                           _sync_matrix(ws, graph, rho)))
     return cases
+
+
+def _sync_matrix(ws, graph, rho):
+    """The dense sync-error matrix for the margin of an unstable case, built only then and
+    only where dense (beyond, the structured certificate names the unstable block)."""
+    return None if ws.structured(graph) else (lambda: ws.loop("full", graph, rho).proof.A)
 
 
 @claims.claim(
@@ -149,7 +157,7 @@ def thm1_rho_range(ws):
                 continue
             cert = ws.certificate("full", graph, rho)
             cases.append(_certificate_case(graph.name, rho, cert, "the sync-error loop",
-                                           ws.loop("full", graph, rho).proof.A))
+                                           _sync_matrix(ws, graph, rho)))
     details = {"rho_star": rho_star, "graph_free": graph_free_argument(model.A),
                "lq_gain_margin": "A - rho BB'P is Hurwitz for every rho > 1/2 "
                                  "((A - rho BB'P)'P + P(A - rho BB'P) = -I - (2 rho - 1) PBB'P)"}

@@ -235,12 +235,8 @@ def thm1_W2(ws):
 
 def loop_h2(ws, graph, rho):
     """||T_{w x-bar}||_H2 of Protocol 1: ws.h2 (the proof's coordinates) up to
-    DIRECT_RHO_MAX, the exact time scaling beyond."""
-    if rho <= DIRECT_RHO_MAX:
-        return ws.h2("full", graph, rho)
-    return ws.memo(("thm1.h2_scaled", graph.key, rho), lambda: asymptotics.scaled_h2(
-        asymptotics.protocol1_scaled(ws.model.with_full_state(), graph, 1 / rho, ws.P().X),
-        rho, ws.tol))
+    DIRECT_RHO_MAX, the exact time scaling beyond (``Workspace.h2_protocol1``)."""
+    return ws.h2_protocol1(graph, rho)
 
 
 def limit_coefficients(ws, graph):

@@ -411,13 +411,14 @@ def sync_case(ws, graph, rho, spec):
             "status": "hurwitz" if free["holds"] else "undecided",
             "reason": f"N > {NETWORK_SIZE_MAX_N}: the graph-free argument with Lemma 1 "
                       "(lemma1.spectrum, cond.spanning_tree): " + free["argument"]}
-    direct = whole = sim = None
+    direct = sim = None
+    # dense up to NETWORK_SIZE_MAX_N, the structured certificate (verify.kron_norms) above
+    whole = ws.certificate("partial", graph, rho, delta)
+    extra["block_triangular"] = whole.summary()
     if graph.N <= NETWORK_SIZE_MAX_N:
         direct = original_certificate(ws, graph, rho, delta)
-        whole = ws.certificate("partial", graph, rho, delta)
         sim = proof_similarity(ws, graph, rho, delta)
-        extra.update({"direct": direct.summary(), "block_triangular": whole.summary(),
-                      "similarity": sim})
+        extra.update({"direct": direct.summary(), "similarity": sim})
     else:
         extra["direct"] = {"status": "skipped", "reason": f"N > {NETWORK_SIZE_MAX_N}"}
         extra["similarity"] = {"holds": None, "reason": "skipped (network-size cap); the "

@@ -8,7 +8,8 @@ The Python interface (:mod:`verify.api`) is available from the package itself::
     verify.make_report(run, out="report")
 
 ``load_model``, ``load_graph``, ``selection``, ``run``, ``compute_norms``,
-``design_for_target``, ``make_report`` and ``reproduce_baseline`` are imported on first use,
+``design_for_target``, ``make_report``, ``reproduce_baseline`` and ``run_sweep`` are imported
+on first use,
 so that ``import verify`` stays light. (They are not called ``norms``, ``report``, ...:
 those are the modules doing the work, and a package attribute cannot share a submodule's
 name.)
@@ -17,8 +18,8 @@ name.)
 __version__ = "0.1.0"
 
 _API = ("load_model", "load_graph", "selection", "run", "compute_norms", "design_for_target",
-        "make_report", "reproduce_baseline", "RunResult", "NormsResult", "DesignReport",
-        "ReportResult", "ReproduceResult")
+        "make_report", "reproduce_baseline", "run_sweep", "RunResult", "NormsResult",
+        "DesignReport", "ReportResult", "ReproduceResult", "SweepResult")
 __all__ = ["__version__", *_API]
 
 

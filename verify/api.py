@@ -28,7 +28,8 @@ from verify.workspace import Selection, Workspace, default_cases
 
 __all__ = ["load_model", "load_graph", "distinct_graphs", "selection", "parse_gammas", "run",
            "compute_norms", "design_for_target", "make_report", "reproduce_baseline", "RunResult",
-           "NormsResult", "DesignReport", "ReportResult", "ReproduceResult"]
+           "NormsResult", "DesignReport", "ReportResult", "ReproduceResult", "run_sweep",
+           "SweepResult"]
 
 # The names differ from the modules verify.norms, verify.design, verify.report and
 # verify.reproduce on purpose: a package attribute and a submodule cannot share a name.
@@ -372,16 +373,22 @@ class NormsResult:
 
 
 @with_limited_blas
-def compute_norms(sel=None, *, protocols=("full", "partial"), quiet=True, command=None, **kwargs):
+def compute_norms(sel=None, *, protocols=("full", "partial"), what=None, quiet=True,
+                  command=None, **kwargs):
     """The norms themselves (``verify norms``): one record per (protocol, graph, rho, delta).
+
+    ``what``: a subset of ``verify.records.WHAT`` (or a comma-separated string); default
+    ``verify.records.default_what`` per graph (fast at every N).
 
     Returns
     -------
     NormsResult
     """
-    from verify.records import norms_record
+    from verify.records import norms_record, parse_what
 
     sel = _as_selection(sel, kwargs)
+    if isinstance(what, str):
+        what = parse_what(what)
     for p in protocols:
         if p not in ("full", "partial"):
             raise InputError("protocol", f"expected 'full' or 'partial', got {p!r}")
@@ -393,7 +400,7 @@ def compute_norms(sel=None, *, protocols=("full", "partial"), quiet=True, comman
                       unit="record") as b:
         for p, g, spec in jobs:
             b.advance(f"{p} {g.name} rho={spec.rho:g}", 0)
-            records.append(norms_record(ws, p, g, spec))
+            records.append(norms_record(ws, p, g, spec, what=what))
             b.advance()
     return NormsResult(records, sel, list(command) if command else ["verify.norms"])
 
@@ -683,3 +690,105 @@ def reproduce_baseline(baseline, *, on_result=None):
 
     new, differences, notes = _reproduce.reproduce(baseline, on_result=on_result)
     return ReproduceResult(differences, notes, new)
+
+
+# ----------------------------------------------------------------------------- sweep
+
+@dataclass
+class SweepResult:
+    """The outcome of :func:`run_sweep`: every row and task in its SQLite file (this run's
+    and earlier ones'), and what this run did."""
+
+    rows: list
+    tasks: list
+    counts: dict
+    db: str
+    claims: str = None
+
+    def to_dict(self):
+        from verify.sweep_report import summary_rows
+
+        return {"schema": "verify.sweep/1", "db": self.db, "counts": self.counts,
+                "tasks": self.tasks, "rows": self.rows,
+                "summary": summary_rows(self.rows, self.claims)}
+
+    def table(self):
+        from verify.sweep_report import summary_table
+
+        return "\n".join(summary_table(self.rows, self.claims))
+
+    def __repr__(self):
+        return self.table()
+
+    def _repr_html_(self):
+        from verify.report_doc import _html_table
+        from verify.sweep_report import summary_rows
+
+        rows = [[s["family"], s["N"], s["tasks"], s["synchronizes"], s["h2_full"],
+                 s["h2_partial"], "; ".join(f"{c}: {v}" for c, v in s["verdicts"].items())]
+                for s in summary_rows(self.rows, self.claims)]
+        return _html_table(["family", "N", "tasks", "synchronizes", "H2 full", "H2 partial",
+                            "verdicts"], rows)
+
+
+def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.0004",
+              model="paper", claims=None, workers=1, scheduler=None, out=None, quiet=True):
+    """``verify sweep``: the claims on graph families, checkpointed in the SQLite file ``db``.
+
+    Parameters
+    ----------
+    db : path
+        New, or an earlier sweep's: its finished tasks are not run again.
+    families : str or sequence, optional
+        Of ``verify.sweep.FAMILIES`` (default: all six).
+    N, seeds, rho : str or sequence
+        Comma-separated or lists; seeds apply to ``random`` and ``nospan``.
+    delta : str
+        Protocol 2's delta, a number or ``auto``.
+    model : str
+        A built-in model or a model file (each task loads it).
+    claims : str, optional
+        Globs on claim ids (default ``verify.sweep.DEFAULT_CLAIMS``).
+    workers : int
+        Local worker processes (1: this process).
+    scheduler : str, optional
+        A Dask distributed scheduler address; the tasks run on that cluster.
+    out : path, optional
+        Also write sweep.md, sweep.json and the figures there.
+
+    Returns
+    -------
+    SweepResult
+    """
+    from verify import sweep as _sweep
+    from verify.workspace import parse_delta
+
+    families = _sweep.FAMILIES if families is None else families
+    rhos = _rho_list(rho)
+    if not rhos:
+        raise InputError("rho", "expected at least one rho")
+    delta_text = str(delta).strip()
+    parse_delta(delta_text)
+    load_model(model)  # refused here, once, rather than in every task
+    patterns = claims if claims is not None else _sweep.DEFAULT_CLAIMS
+    unknown = _claims.unknown_patterns([p.strip() for p in patterns.split(",") if p.strip()])
+    if unknown:
+        raise InputError("--claims", f"no claim id matches {unknown[0]!r} (see 'verify list')")
+    if not isinstance(workers, int) or workers < 1:
+        raise InputError("--workers", f"expected an integer >= 1, got {workers!r}")
+    if out is not None:
+        from verify.report_doc import check_report_dir
+
+        check_report_dir(out)
+    tasks = _sweep.plan(families, N, seeds, rhos, delta_text, model, patterns)
+    counts = _sweep.run_sweep(tasks, db, workers=workers, scheduler=scheduler, quiet=quiet)
+    store = _sweep.SweepStore(db)
+    try:
+        rows, done = store.rows(), store.tasks()
+    finally:
+        store.close()
+    if out is not None:
+        from verify.sweep_report import write_sweep_dir
+
+        write_sweep_dir(out, rows, done, patterns)
+    return SweepResult(rows, done, counts, str(db), patterns)

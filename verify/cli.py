@@ -6,7 +6,9 @@ reported ``internal error: ...``, or an unexpected exception outside the claims,
 one line ``error: internal error: <Type>: <message>``); 2 bad input or usage, as one line
 ``error: ...`` on standard error and no traceback. report -- as run. reproduce -- 0 the
 re-run matches the baseline, 1 it differs, 2 bad input. design -- 0 done (the table says
-where a target is not met), 2 bad input. Output paths are checked before any work.
+where a target is not met), 2 bad input. sweep -- 0 completed (the verdicts are in its
+rows), 2 bad input, 4 a task failed inside the toolkit (named in the output; the other tasks
+are recorded). Output paths are checked before any work.
 
 Every command is a thin layer over :mod:`verify.api`.
 """
@@ -78,6 +80,9 @@ def build_parser():
     nrm.add_argument("--protocol", choices=["full", "partial"], action="append",
                      help="full or partial (repeatable; default: both)")
     nrm.add_argument("--json", metavar="PATH", help="write the records ('-': stdout)")
+    nrm.add_argument("--what", metavar="PARTS", help="comma-separated parts: h2, pairwise, "
+                     "hinf, proof (default: h2,pairwise,proof, and hinf for N <= 30 where "
+                     "the dense Hamiltonian method gives both of its bounds)")
     rep = sub.add_parser("report", help="run the claims and write a report folder "
                          "(results.json, report.md, report.html, claims.tex, figures/)")
     _selection_flags(rep)
@@ -104,7 +109,37 @@ def build_parser():
     des.add_argument("--protocol", choices=["full", "partial"], action="append",
                      help="full or partial (repeatable; default: both)")
     des.add_argument("--json", metavar="PATH", help="write the design results ('-': stdout)")
+    swp = sub.add_parser("sweep", help="the claims on graph families over N, seeds and rho, "
+                         "checkpointed in SQLite (resumes where it stopped)")
+    swp.add_argument("--db", metavar="FILE", required=True,
+                     help="the SQLite checkpoint: new, or an earlier sweep's to resume")
+    swp.add_argument("--families", default=",".join(sweep_families()),
+                     help="comma-separated families (default: %(default)s)")
+    swp.add_argument("--N", default="10,100", help="comma-separated numbers of agents "
+                     "(default: %(default)s)")
+    swp.add_argument("--seeds", default="1", help="seeds of the random and nospan families "
+                     "(default: %(default)s)")
+    swp.add_argument("--rho", default="4,10", help="comma-separated rho (default: %(default)s)")
+    swp.add_argument("--delta", default="0.0004", help="Protocol 2's delta: a number or "
+                     "'auto' (default: %(default)s, the paper's)")
+    swp.add_argument("--model", default="paper", help="built-in name or file (default: paper)")
+    swp.add_argument("--claims", default=None, help="comma-separated globs on claim ids "
+                     "(default: the hypotheses and both synchronization claims)")
+    where = swp.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=1, metavar="N",
+                       help="local worker processes (default 1: in this process)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="run the tasks on a Dask "
+                       "distributed cluster at this scheduler address (tcp://host:8786)")
+    swp.add_argument("--out", metavar="DIR", help="also write sweep.md, sweep.json and the "
+                     "H2 figures into this folder (new, empty, or an older sweep's)")
+    swp.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     return parser
+
+
+def sweep_families():
+    from verify.sweep import FAMILIES
+
+    return FAMILIES
 
 
 def _report_gamma():
@@ -257,8 +292,14 @@ def cmd_norms(args, out):
     if args.json is not None:
         report.check_output_path(args.json, "--json")
     selection = selection_from(args)
+    from verify.records import parse_what
+
+    try:
+        what = parse_what(args.what)
+    except InputError as exc:
+        raise InputError("--what", exc.expected) from None
     result = api.compute_norms(selection, protocols=args.protocol or ["full", "partial"],
-                               quiet=args.quiet, command=_command())
+                               what=what, quiet=args.quiet, command=_command())
     if args.json:
         report.write_atomic(args.json, report.to_json(result.to_dict()))
         if args.json == "-":
@@ -276,8 +317,34 @@ def cmd_norms(args, out):
     return 0
 
 
+def cmd_sweep(args, out):
+    from verify import api, sweep_report
+
+    try:
+        result = api.run_sweep(families=args.families, N=args.N, seeds=args.seeds,
+                               rho=args.rho, delta=args.delta, model=args.model,
+                               claims=args.claims, db=args.db, workers=args.workers,
+                               scheduler=args.scheduler, out=args.out, quiet=args.quiet)
+    except InputError as exc:
+        if exc.field in _FLAG_OF:
+            raise InputError(_FLAG_OF[exc.field], exc.expected) from None
+        raise
+    out.write(f"{result.counts['planned']} task(s): {result.counts['ran']} run now, "
+              f"{result.counts['skipped']} done before (from {args.db})"
+              + (f", {result.counts['failed']} failed" if result.counts["failed"] else "")
+              + "\n")
+    for line in sweep_report.summary_table(result.rows, result.claims):
+        out.write(line + "\n")
+    for t in result.tasks:
+        if t["status"] != "done":
+            out.write(f"failed: {t['task']}: {t['reason']}\n")
+    if args.out:
+        out.write(f"wrote {args.out}\n")
+    return EXIT_INTERNAL if result.counts["failed"] else 0
+
+
 COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_report,
-            "reproduce": cmd_reproduce, "design": cmd_design}
+            "reproduce": cmd_reproduce, "design": cmd_design, "sweep": cmd_sweep}
 
 
 def main(argv=None, out=None):

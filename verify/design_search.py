@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from verify import asymptotics, conditions, records, tail
+from verify import conditions, records, tail, workspace
 from verify.errors import InputError, NotApplicableError, SolverError, VerifyError
 
 __all__ = ["H2Point", "h2_against_delta", "parse_gamma", "rho_grid", "evaluate", "meets",
@@ -47,8 +47,8 @@ STRADDLE = 0.4
 #: bracket (in log rho).
 INSIDE = 0.05
 #: Protocol 1 is computed directly up to this rho and by the exact time scaling beyond
-#: (the value proofs.theorem1_h2 uses, so that both share the workspace's cache).
-DIRECT_RHO_MAX = 1e6
+#: (``Workspace.h2_protocol1``, shared with the claims).
+DIRECT_RHO_MAX = workspace.DIRECT_RHO_MAX
 #: Protocol 2's loops are dense 3 n (N - 1)-state systems: only up to this N (as the claims).
 PARTIAL_MAX_N = 30
 #: delta / delta_max of the H2-against-delta curve (the report's figure).
@@ -164,11 +164,9 @@ class H2Point:
 
 def _full_h2(ws, graph, rho):
     """H2Result (or its time-scaled equivalent) of Protocol 1 at rho (module docstring)."""
-    if rho <= DIRECT_RHO_MAX:
-        return ws.h2("full", graph, rho), "Gramian of the sync-error realization"
-    return ws.memo(("thm1.h2_scaled", graph.key, rho), lambda: asymptotics.scaled_h2(
-        asymptotics.protocol1_scaled(ws.model.with_full_state(), graph, 1 / rho, ws.P().X),
-        rho, ws.tol)), "Gramian of the exactly time-scaled realization (s = rho sigma)"
+    method = ("Gramian of the sync-error realization" if rho <= DIRECT_RHO_MAX else
+              "Gramian of the exactly time-scaled realization (s = rho sigma)")
+    return ws.h2_protocol1(graph, rho), method
 
 
 def _check_partial_size(ws, graph):
@@ -216,11 +214,9 @@ def evaluate(ws, protocol, graph, rho, delta="auto"):
 
 def _point(ws, graph, rho, delta, how, h, method):
     """The H2Point of one H2 result: x-bar from the result, the pairs from its Gramian."""
-    scale = h.residual / (1 - h.certificate.residual)
-    vals, lo, hi = records.pairwise_h2(h.gramian, h.certificate.Y, scale, graph.N, ws.model.n)
-    arg = max(vals, key=vals.get)
+    arg, value, _, _, max_lo, max_hi = records.pairwise_max(h, graph.N, ws.model.n)
     point = H2Point(float(rho), delta, how, float(h.value), (float(h.lower), float(h.upper)),
-                    vals[arg], (max(lo.values()), max(hi.values())), tuple(arg), method)
+                    value, (max_lo, max_hi), tuple(arg), method)
     for output in OUTPUTS:
         v, (a, b) = point.value(output), point.bounds(output)
         if not (np.isfinite(b) and a <= v <= b):

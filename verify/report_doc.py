@@ -669,22 +669,15 @@ def staging_dir(path):
     return Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent))
 
 
-def write_report_dir(path, content, stage):
-    """Write the report files into ``stage`` (a folder from :func:`staging_dir` that already
-    holds ``figures/``), then put it in place of ``path``.
-
-    The swap: an older report at ``path`` is renamed aside, the new folder renamed to
-    ``path``, the old one deleted; so ``path`` is at every moment either the old report or the
-    new one, never a mixture. Returns the paths written.
-    """
+def swap_folder(stage, path, writer):
+    """Mark ``stage`` as written by ``writer`` (listing its files) and put it in place of
+    ``path``: an older folder there is renamed aside, the new one renamed to ``path``, the old
+    one deleted; so ``path`` is at every moment either the old folder or the new one, never a
+    mixture. Returns the absolute target path."""
     stage = Path(stage)
-    texts = {"results.json": to_json(content.doc), "report.md": markdown(content),
-             "report.html": html_page(content), "claims.tex": latex_table(content)}
-    for name, text in texts.items():
-        (stage / name).write_text(text, encoding="utf-8")
     written = sorted(str(f.relative_to(stage)) for f in stage.rglob("*") if f.is_file())
     (stage / MARKER).write_text(
-        "written by verify report; the next report written here replaces the folder as a "
+        f"written by {writer}; the next one written here replaces the folder as a "
         "whole, and refuses to if it holds files not listed here\n"
         + "".join(f"file: {name}\n" for name in written), encoding="utf-8")
     # every file and figures/ already has a plain write's mode; only mkdtemp's folder is private
@@ -703,4 +696,21 @@ def write_report_dir(path, content, stage):
         raise
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+    return target
+
+
+def write_report_dir(path, content, stage):
+    """Write the report files into ``stage`` (a folder from :func:`staging_dir` that already
+    holds ``figures/``), then put it in place of ``path``.
+
+    The swap: an older report at ``path`` is renamed aside, the new folder renamed to
+    ``path``, the old one deleted; so ``path`` is at every moment either the old report or the
+    new one, never a mixture. Returns the paths written.
+    """
+    stage = Path(stage)
+    texts = {"results.json": to_json(content.doc), "report.md": markdown(content),
+             "report.html": html_page(content), "claims.tex": latex_table(content)}
+    for name, text in texts.items():
+        (stage / name).write_text(text, encoding="utf-8")
+    target = swap_folder(stage, path, "verify report")
     return {name: target / name for name in REPORT_FILES} | {"figures": target / "figures"}

@@ -71,3 +71,4 @@ def with_limited_blas(function):
             return function(*args, **kwargs)
 
     return wrapper
+

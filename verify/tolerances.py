@@ -59,3 +59,10 @@ class Tolerances:
 
 
 DEFAULT = Tolerances()
+
+
+#: Loops of graphs with at most this many agents are solved densely (the reference path);
+#: larger ones through their Kronecker structure (``verify.kron``). At N = 30 a dense
+#: Protocol 1 Gramian takes about 0.7 s and the structured one 0.02 s; both are checked
+#: against each other in the tests wherever both run.
+DENSE_MAX_N = 30

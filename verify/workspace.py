@@ -9,14 +9,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from verify import norms, protocols, riccati, riccati_mp
-from verify.errors import InputError, NotApplicableError, SolverError, VerifyError
-from verify.tolerances import DEFAULT
+from verify import kron, kron_norms, norms, protocols, riccati, riccati_mp
+from verify.errors import (InputError, NotApplicableError, SolverError, UntrustworthyError,
+                           VerifyError)
+from verify.tolerances import DEFAULT, DENSE_MAX_N
 
 __all__ = ["Selection", "CaseSpec", "Workspace", "PAPER_RHO", "PAPER_DELTA", "SWEEP_RHO",
            "default_selection", "parse_rho_list", "parse_delta"]
 
 PAPER_RHO = (4.0, 6.0, 10.0)
+#: Protocol 1's sync-error loop is solved directly up to this rho; beyond it through the exact
+#: time scaling s = rho sigma (verify.asymptotics), better conditioned at high gain.
+DIRECT_RHO_MAX = 1e6
 PAPER_DELTA = 0.0004
 # The default sweep: 1 to 1e4 at 1, 2, 5 per decade.
 SWEEP_RHO = tuple(float(m * 10**e) for e in range(4) for m in (1, 2, 5)) + (1e4,)
@@ -224,32 +228,113 @@ class Workspace:
 
         return self.memo(("loop", protocol, graph.key, rho, delta), build)
 
+    @staticmethod
+    def structured(graph):
+        """True when a graph's loops are too large for the dense route: their norms and
+        certificates then come from the Kronecker structure (``verify.kron_norms``)."""
+        return graph.N > DENSE_MAX_N
+
+    def kron_loop(self, protocol, graph, rho, delta=None):
+        """The loop as a Kronecker cascade (``verify.kron``), without dense matrices."""
+        def build():
+            P = self.P().X
+            if protocol == "full":
+                return kron.kron_loop("full", self.model.with_full_state(), graph, rho, P)
+            return kron.kron_loop("partial", self.model, graph, rho, P, delta,
+                                  self.Q(rho, delta).X)
+
+        return self.memo(("kron_loop", protocol, graph.key, rho, delta), build)
+
+    def graph_schur(self, graph):
+        """The real Schur form (T, U) of L-bar, once per graph."""
+        return self.memo(("graph_schur", graph.key), lambda: kron.graph_schur(
+            np.asarray(graph.reduced_laplacian(), float)))
+
+    def graph_decay(self, graph):
+        """(GraphDecay or None, reason): Re mu(L-bar) >= alpha proved, once per graph."""
+        def compute():
+            T, U = self.graph_schur(graph)
+            return kron_norms.graph_decay(U, T, np.asarray(graph.reduced_laplacian(), float),
+                                          self.tol)
+
+        return self.memo(("graph_decay", graph.key), compute)
+
+    def kron_schur(self, protocol, graph, rho, delta=None):
+        """Its Schur coordinates (the graph's part shared through ``graph_schur``)."""
+        return self.memo(("kron_schur", protocol, graph.key, rho, delta), lambda: kron.schur_form(
+            self.kron_loop(protocol, graph, rho, delta), self.graph_schur(graph)))
+
     def h2(self, protocol, graph, rho, delta=None):
         """H2 of T_{w x-bar}, on the sync-error realization in the proof's (block-triangular)
-        coordinates: the same transfer matrix, better conditioned (see protocols)."""
+        coordinates: the same transfer matrix, better conditioned (see protocols). Dense for
+        N <= DENSE_MAX_N, structured above."""
         def compute():
+            if self.structured(graph):
+                return kron_norms.structured_h2(
+                    self.kron_loop(protocol, graph, rho, delta), self.tol,
+                    schur=self.kron_schur(protocol, graph, rho, delta),
+                    certificate=self.certificate(protocol, graph, rho, delta))
             red = self.loop(protocol, graph, rho, delta).proof
             return norms.h2_norm(red.A, red.B, red.C, self.tol,
                                  certificate=self.certificate(protocol, graph, rho, delta))
 
         return self.memo(("h2", protocol, graph.key, rho, delta), compute)
 
+    def h2_protocol1(self, graph, rho):
+        """||T_{w x-bar}||_H2 of Protocol 1 at any rho: ``h2`` up to ``DIRECT_RHO_MAX``, the
+        exactly time-scaled realization (``verify.asymptotics``, dense) beyond it."""
+        from verify import asymptotics
+
+        if rho <= DIRECT_RHO_MAX:
+            return self.h2("full", graph, rho)
+
+        def compute():
+            if self.structured(graph):
+                raise UntrustworthyError(
+                    f"rho = {rho:g} > {DIRECT_RHO_MAX:g} needs the time-scaled realization, "
+                    f"which is dense: not built for N = {graph.N} > {DENSE_MAX_N}")
+            return asymptotics.scaled_h2(asymptotics.protocol1_scaled(
+                self.model.with_full_state(), graph, 1 / rho, self.P().X), rho, self.tol)
+
+        return self.memo(("thm1.h2_scaled", graph.key, rho), compute)
+
     def certificate(self, protocol, graph, rho, delta=None):
         """The Hurwitz certificate of the sync-error state matrix, in the proof's coordinates
-        (similar to the (x-bar, chi-bar[, x-tilde]) realization, so the same eigenvalues)."""
+        (similar to the (x-bar, chi-bar[, x-tilde]) realization, so the same eigenvalues):
+        a checked dense Lyapunov solve for N <= DENSE_MAX_N, the structured certificate of
+        ``verify.kron_norms`` above."""
         from verify.lyapunov import hurwitz_certificate
 
-        return self.memo(("cert", protocol, graph.key, rho, delta),
-                          lambda: hurwitz_certificate(
-                              self.loop(protocol, graph, rho, delta).proof.A, self.tol))
+        def compute():
+            if self.structured(graph):
+                return kron_norms.structured_certificate(
+                    self.kron_loop(protocol, graph, rho, delta),
+                    self.kron_schur(protocol, graph, rho, delta), self.tol,
+                    graph=self.graph_decay(graph))
+            return hurwitz_certificate(self.loop(protocol, graph, rho, delta).proof.A,
+                                       self.tol)
+
+        return self.memo(("cert", protocol, graph.key, rho, delta), compute)
 
     # --- the paper's constants ----------------------------------------------------------
     def W2(self, graph):
-        """W2 of the graph (verify.bounds.compute_W2): sup over rho >= 1 of rho ||T2^-1||."""
+        """W2 of the graph (verify.bounds.compute_W2): sup over rho >= 1 of rho ||T2^-1||.
+
+        Its values are upper ends of dense H-infinity computations on the n (N-1)-state T2:
+        for N > DENSE_MAX_N it is not computed (and the constants M, W built on it are not
+        either), which the claims report as inconclusive with this reason."""
         from verify import bounds
 
-        return self.memo(("W2", graph.key), lambda: bounds.compute_W2(
-            self.model.A, np.asarray(graph.reduced_laplacian(), float), self.tol))
+        def compute():
+            if self.structured(graph):
+                raise UntrustworthyError(
+                    f"W2 needs upper bounds on ||T2^-1||_Hinf from the dense Hamiltonian "
+                    f"method, run for N <= {DENSE_MAX_N} only (N = {graph.N}); the structured "
+                    "route gives lower bounds only")
+            return bounds.compute_W2(self.model.A, np.asarray(graph.reduced_laplacian(), float),
+                                     self.tol)
+
+        return self.memo(("W2", graph.key), compute)
 
     def constants(self, graph):
         """M, W, the corrected M_c, W_c and the norms they are made of, with W2's upper value."""
