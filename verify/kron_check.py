@@ -15,6 +15,7 @@ which the residual shows.
 import numpy as np
 import scipy.sparse as sp
 
+from verify.threads import wide_blas
 from verify.tolerances import EPS
 
 __all__ = ["GraphMatrix", "to_original", "original_residual", "block_traces"]
@@ -59,25 +60,24 @@ def to_original(kl, sf, X):
     for key in sorted(X):
         s, t = key
         Z = X[key]
-        Vs, Vt = sf.V[s], sf.V[t]
         ns, nt, k = Z.shape[0], Z.shape[1], Z.shape[2]
-        W = np.empty((ns, nt, k, k))
-        for p in range(ns):
-            for q in range(p if s == t else 0, nt):
-                mixed = np.zeros((k, k))
-                for pp in range(ns):
-                    for qq in range(nt):
-                        c = Vs[p, pp] * np.conj(Vt[q, qq])
-                        if c == 0:
-                            continue
-                        slab = Z[pp, qq]
-                        mixed += (c.real * slab.real - c.imag * slab.imag) if np.iscomplexobj(
-                            slab) or np.iscomplexobj(c) else c * slab
-                W[p, q] = U @ mixed @ U.T
-                if s == t and q != p:
-                    W[q, p] = W[p, q].T
-        out[key] = W
+        # the agent change of basis for every entry pair at once: (V_s kron conj(V_t)) on
+        # the (p, q) index, one product over the flattened graph blocks
+        mix = np.kron(sf.V[s], np.conj(sf.V[t]))
+        flat = Z.reshape(ns * nt, k * k)
+        mixed = (mix @ flat).real if np.iscomplexobj(mix) or np.iscomplexobj(flat) \
+            else mix @ flat
+        mixed = mixed.reshape(ns, nt, k, k)
         X[key] = None
+        del Z, flat
+        W = np.empty((ns, nt, k, k))
+        with wide_blas():
+            for p in range(ns):
+                for q in range(p if s == t else 0, nt):
+                    W[p, q] = U @ mixed[p, q] @ U.T
+                    if s == t and q != p:
+                        W[q, p] = W[p, q].T
+        out[key] = W
     return out
 
 

@@ -32,6 +32,7 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 
 from verify.errors import SolverError
+from verify.threads import wide_blas
 
 __all__ = ["left_solve", "quasi_sylvester", "elementary_solve", "real_times", "times_real_T",
            "BASE"]
@@ -45,12 +46,19 @@ def _split(T, h):
     return h + 1 if h < T.shape[0] and T[h, h - 1] != 0 else h
 
 
+#: Products with at least this many multiply-adds use every core's BLAS thread.
+WIDE = 256**3
+
+
 def real_times(M, Z):
     """M @ Z for real M and real or complex Z, in real arithmetic."""
-    if not np.iscomplexobj(Z):
+    if np.iscomplexobj(Z):
+        Z = np.ascontiguousarray(Z).view(np.float64)
+        return real_times(M, Z).view(np.complex128)
+    if M.shape[0] * M.shape[1] * Z.shape[1] < WIDE:
         return M @ Z
-    Zc = np.ascontiguousarray(Z)
-    return (M @ Zc.view(np.float64)).view(np.complex128)
+    with wide_blas():
+        return M @ Z
 
 
 def times_real_T(Z, M):

@@ -15,7 +15,7 @@ import os
 
 from verify.errors import InputError
 
-__all__ = ["ENV", "blas_thread_limit", "limited_blas", "with_limited_blas"]
+__all__ = ["ENV", "blas_thread_limit", "limited_blas", "with_limited_blas", "wide_blas"]
 
 #: The environment variable that sets the number of BLAS threads.
 ENV = "VERIFY_BLAS_THREADS"
@@ -72,3 +72,25 @@ def with_limited_blas(function):
 
     return wrapper
 
+
+_CONTROLLER = []
+
+
+@contextlib.contextmanager
+def wide_blas():
+    """Every core's BLAS thread for the block, unless ``VERIFY_BLAS_THREADS`` is set.
+
+    For the large matrix products of the Kronecker-structured solves (``verify.kron``),
+    (N-1) x (N-1) with N in the hundreds or thousands: there a second thread pays (a
+    1000 x 1000 product: 0.077 s on one thread, 0.039 s on two, on this 2-core machine),
+    unlike the small matrices everywhere else.
+    """
+    if os.environ.get(ENV, "").strip():
+        yield
+        return
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER.append(ThreadpoolController())
+    with _CONTROLLER[0].limit(limits=os.cpu_count() or 1, user_api="blas"):
+        yield
