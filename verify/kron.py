@@ -211,10 +211,10 @@ def _coupling_slice(sf, X, s, t, p, q, out):
                 _axpy(out, np.conj(Fh[q, qq]), _slice(X, s, b, p, qq))
 
 
-def _known_terms(sf, X, Z, s, t, p, q, identity, strict):
+def _known_terms(sf, X, Z, s, t, p, q, identity):
     """Everything of entry (p, q) of block (s, t) of the equation but the elementary operator:
     the right-hand side, the couplings to other types and the agent Schur factors'
-    off-diagonal entries (only the entries solved before (p, q) when ``strict``)."""
+    off-diagonal entries (the entries solved before (p, q))."""
     Ss, St = sf.S[s], sf.S[t]
     k = sf.T.shape[0]
     rhs = _rhs_slice(sf, s, t, p, q, identity)
@@ -222,9 +222,9 @@ def _known_terms(sf, X, Z, s, t, p, q, identity, strict):
     if rhs is not None:
         out += rhs
     _coupling_slice(sf, X, s, t, p, q, out)
-    for pp in range(p + 1 if strict else 0, Ss.shape[0]):
+    for pp in range(p + 1, Ss.shape[0]):
         _axpy(out, Ss[p, pp], Z[pp, q])
-    for qq in range(q + 1 if strict else 0, St.shape[0]):
+    for qq in range(q + 1, St.shape[0]):
         _axpy(out, np.conj(St[q, qq]), Z[p, qq])
     return out
 
@@ -263,7 +263,7 @@ def gramian(kl, sf, identity=False):
             Z = np.zeros((ns, nt, k, k), dtype)
             for p in reversed(range(ns)):
                 for q in reversed(range(p if s == t else 0, nt)):
-                    R = _known_terms(sf, X, Z, s, t, p, q, identity, strict=True)
+                    R = _known_terms(sf, X, Z, s, t, p, q, identity)
                     np.negative(R, out=R)
                     Z[p, q] = elementary_solve(T, Ss[p, p], kl.gamma[s], St[q, q],
                                                kl.gamma[t], R)

@@ -98,11 +98,13 @@ def _line(name, r, target_s=None, target_gb=None):
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="N <= 500 only")
+    ap.add_argument("--skip-targets", action="store_true",
+                    help="only the dense baselines and the growth with N")
     ap.add_argument("--json", help="also write the measurements here")
     args = ap.parse_args(argv)
     results = {}
     print(f"machine: {os.cpu_count()} cores; python {sys.version.split()[0]}")
-    if not args.quick:
+    if not (args.quick or args.skip_targets):
         for name, graph, protocol, rho, delta, secs, gb in TARGETS:
             r = measure(graph, protocol, rho, delta, "structured")
             results[name] = r
@@ -116,18 +118,23 @@ def main(argv=None):
         print(f"{'verify norms N=1000':<22} {secs:8.2f} s (the default record, whole command)"
               f"  target < 10 s: {'met' if secs < 10 and out.returncode == 0 else 'MISSED'}",
               flush=True)
-    print("dense baselines (same run), N = 300, Protocol 1, rho = 4:")
-    s300 = measure("random:300:1", "full", 4.0, None, "structured")
-    d300 = measure("random:300:1", "full", 4.0, None, "dense")
-    p300 = measure("random:300:1", "full", 4.0, None, "plain")
-    results.update({"structured N=300": s300, "dense N=300": d300, "plain N=300": p300})
-    for name, r in (("structured", s300), ("dense (toolkit)", d300), ("plain scipy", p300)):
-        print(_line(name, r))
-    if all("seconds" in r and "error" not in r for r in (s300, d300, p300)):
-        print(f"ratio dense/structured: {d300['seconds'] / s300['seconds']:.0f}x (toolkit's "
-              f"certified dense path), {p300['seconds'] / s300['seconds']:.0f}x (one plain "
-              f"scipy Lyapunov solve); target >= 50x; values agree to "
-              f"{abs(s300['value'] - d300['value']) / d300['value']:.1e}")
+    # The dense solve of the issue: one plain scipy Lyapunov solve of the 2n(N-1)-state loop
+    # (no certificate, no error bound). The toolkit's own dense path (certificate, shifted
+    # certificate and extended-precision refinement in numpy longdouble, which has no BLAS)
+    # is far slower still, so it is timed at N = 100.
+    for N, dense_route in ((300, "plain"), (100, "dense")):
+        print(f"dense baseline (same run), N = {N}, Protocol 1, rho = 4:")
+        s_ = measure(f"random:{N}:1", "full", 4.0, None, "structured")
+        d_ = measure(f"random:{N}:1", "full", 4.0, None, dense_route)
+        results.update({f"structured N={N}": s_, f"{dense_route} N={N}": d_})
+        print(_line("structured", s_))
+        print(_line("plain scipy" if dense_route == "plain" else "dense (toolkit)", d_))
+        if "error" not in s_ and "error" not in d_:
+            print(f"ratio {dense_route}/structured at N = {N}: "
+                  f"{d_['seconds'] / s_['seconds']:.0f}x"
+                  + (" (target >= 50x)" if N == 300 else "")
+                  + f"; values agree to {abs(s_['value'] - d_['value']) / d_['value']:.1e}",
+                  flush=True)
     print("cost growth, Protocol 1 on random:N:1 (structured):")
     prev = None
     for N in (GROWTH if not args.quick else [n for n in GROWTH if n <= 500]):
