@@ -247,12 +247,18 @@ def thm1_hurwitz_T2(ws):
             if failing:
                 cases.append(_not_applicable(graph, rho, failing))
                 continue
+            if ws.structured(graph):
+                cases.append(_certificate_case(graph.name, rho, ws.t2_certificate(graph, rho),
+                                               "I kron A - rho L-bar kron I"))
+                continue
             A2 = np.kron(np.eye(graph.N - 1), ws.model.A) - rho * np.kron(Lbar, np.eye(n))
             cases.append(_certificate_case(graph.name, rho, hurwitz_certificate(A2, ws.tol),
                                            "I kron A - rho L-bar kron I", A2))
     return _result(
         ws, "thm1.hurwitz_T2", cases, Rigor.NUMERICAL,
-        method="checked Lyapunov certificate (not computed eigenvalues: L-bar may be defective)",
+        method="checked Lyapunov certificate (not computed eigenvalues: L-bar may be defective); "
+               "for N > 30 the structured one (a checked certificate of L-bar and of "
+               "A - beta I, verify.kron_norms)",
         coverage=f"every rho > 0 by the graph-free argument (eigenvalues mu - rho lambda: Re "
                  "mu <= 0 by cond.closed_lhp, Re lambda > 0 by lemma1.spectrum), exact; "
                  f"checked by certificates on {len(ws.graphs)} graph(s) x {len(_grid(ws))} rho "

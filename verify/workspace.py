@@ -264,6 +264,20 @@ class Workspace:
         return self.memo(("kron_schur", protocol, graph.key, rho, delta), lambda: kron.schur_form(
             self.kron_loop(protocol, graph, rho, delta), self.graph_schur(graph)))
 
+    def t2_certificate(self, graph, rho):
+        """The structured Hurwitz certificate of T2's matrix I kron A - rho L-bar kron I (the
+        e-block of Protocol 1's cascade alone), for graphs beyond the dense size."""
+        def compute():
+            model = self.model
+            kl = kron.KronLoop({(0, 0): model.A}, (-float(rho),),
+                               (np.asarray(graph.pi(), float),), (model.E,),
+                               np.asarray(graph.reduced_laplacian(), float), ("T2",))
+            return kron_norms.structured_certificate(
+                kl, kron.schur_form(kl, self.graph_schur(graph)), self.tol,
+                graph=self.graph_decay(graph))
+
+        return self.memo(("t2_cert", graph.key, rho), compute)
+
     def h2(self, protocol, graph, rho, delta=None):
         """H2 of T_{w x-bar}, on the sync-error realization in the proof's (block-triangular)
         coordinates: the same transfer matrix, better conditioned (see protocols). Dense for
