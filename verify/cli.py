@@ -335,6 +335,8 @@ def cmd_sweep(args, out):
               + "\n")
     for line in sweep_report.summary_table(result.rows, result.claims):
         out.write(line + "\n")
+    for line in sweep_report.failed_rows(result.rows):
+        out.write(f"failed row: {one_line(line)}\n")
     for t in result.tasks:
         if t["status"] != "done":
             out.write(f"failed: {t['task']}: {t['reason']}\n")

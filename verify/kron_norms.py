@@ -378,8 +378,10 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
     KY, scale, r_Y, how = _certificate_traces(kl, sf, tol)
     details.update({"residual_Y": r_Y, "error_bound": how})
     if not r_Y < 1:
-        raise UntrustworthyError(f"structured certificate solve: residual {r_Y:.1e} is not "
-                                 "below 1 (the error bound needs it)")
+        raise UntrustworthyError(
+            f"H2 = {np.sqrt(max(t, 0.0)):.6g} has no error bound: the certificate solve's "
+            f"residual {r_Y:.1e} is not below 1 (the loop under unit noise is too "
+            "ill-conditioned for float64 residuals, as for long paths and rings)")
     scale = res_W * scale
     e = scale * float(np.trace(KY))
     result = StructuredH2(float(np.sqrt(max(t, 0.0))), float(np.sqrt(max(t - e, 0.0))),
@@ -387,6 +389,7 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
                           details)
     if result.relative_error > max_relative_error:
         raise UntrustworthyError(
-            f"H2 error bound {result.relative_error:.1e} (relative) exceeds "
-            f"{max_relative_error:.0e}: structured Gramian residual {res_W:.1e}")
+            f"H2 = {result.value:.6g} with error bound {result.relative_error:.1e} "
+            f"(relative), wider than {max_relative_error:.0e}: structured Gramian residual "
+            f"{res_W:.1e} (an ill-conditioned loop, as for long paths and rings)")
     return result

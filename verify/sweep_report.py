@@ -10,7 +10,8 @@ import numpy as np
 
 from verify.figure_files import new_figure, save_figure
 
-__all__ = ["summary_rows", "summary_table", "h2_figures", "write_sweep_dir", "markdown"]
+__all__ = ["summary_rows", "summary_table", "failed_rows", "h2_figures", "write_sweep_dir",
+           "markdown"]
 
 NORM_ROWS = ("norms.h2_xbar.full", "norms.h2_xbar.partial")
 
@@ -128,6 +129,18 @@ def h2_figures(rows, outdir):
     return records
 
 
+def failed_rows(rows):
+    """Lines naming every row that failed (a norm not computed, a claim internal error), with
+    its reason: a sweep's numbers are only as good as what it says about the ones missing."""
+    out = []
+    for r in rows:
+        if r["verdict"] == "failed" or str(r.get("reason") or "").startswith("internal error"):
+            out.append(f"{r['family']}:{r['N']}" + (f":{r['seed']}" if r["seed"] is not None
+                                                     else "")
+                       + f" rho={r['rho']:g} {r['claim']}: {r['reason']}")
+    return out
+
+
 def _lines(rows, protocol, x_name):
     """[(label, {x: [values]})] for one panel."""
     out = defaultdict(lambda: defaultdict(list))
@@ -145,6 +158,9 @@ def markdown(rows, tasks, figures, patterns=None):
     """sweep.md: the summary, the failed tasks, the figures."""
     lines = ["# Sweep", "", f"{len(tasks)} task(s), {len(rows)} row(s).", "", "```"]
     lines += summary_table(rows, patterns) + ["```", ""]
+    missing = failed_rows(rows)
+    if missing:
+        lines += ["## Rows that failed", ""] + [f"- {m}" for m in missing] + [""]
     failed = [t for t in tasks if t["status"] != "done"]
     if failed:
         lines += ["## Tasks that failed", ""]
