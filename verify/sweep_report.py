@@ -14,6 +14,10 @@ __all__ = ["summary_rows", "summary_table", "failed_rows", "h2_figures", "write_
            "markdown"]
 
 NORM_ROWS = ("norms.h2_xbar.full", "norms.h2_xbar.partial")
+#: One color per family in every panel; the marker tells the other parameter (rho or N).
+FAMILY_COLORS = {"path": "C0", "ring": "C1", "star": "C2", "complete": "C3", "random": "C4",
+                 "nospan": "C5"}
+MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
 def _shown(verdict, claim):
@@ -102,10 +106,14 @@ def h2_figures(rows, outdir):
         axes = fig.subplots(1, 2)
         drawn = False
         for ax, protocol in zip(axes, ("full", "partial")):
-            for label, pts in _lines(rows, protocol, x_name):
+            lines = _lines(rows, protocol, x_name)
+            params = sorted({label.split(", ")[1] for label, _ in lines})
+            for label, pts in lines:
                 xs = sorted(pts)
                 mid = [float(np.median(pts[x])) for x in xs]
-                line, = ax.plot(xs, mid, marker="o", label=label)
+                family, param = label.split(", ")
+                line, = ax.plot(xs, mid, label=label, color=FAMILY_COLORS.get(family),
+                                marker=MARKERS[params.index(param) % len(MARKERS)])
                 lo = [min(pts[x]) for x in xs]
                 hi = [max(pts[x]) for x in xs]
                 if any(a != b for a, b in zip(lo, hi)):
