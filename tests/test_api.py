@@ -22,7 +22,7 @@ CASE_I = nx.DiGraph([(1, 2), (2, 3)], name="case-I")  # edge (j, i): agent i hea
 @pytest.fixture(scope="module")
 def notebook_run():
     return verify.run(model=TRIPLE_INTEGRATOR, graphs=[CASE_I], rho=[4, 10], delta=0.0004,
-                      claims="are.*,thm1.sync,thm1.bound_M,thm2.bound_W,cond.*")
+                      claims="are.*,thm1.sync,thm1.bound_M,cond.*")
 
 
 def test_inputs_from_python_control_and_networkx():

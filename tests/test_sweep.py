@@ -51,6 +51,7 @@ def test_plan_seeds_only_the_seeded_families():
 
 @pytest.mark.parametrize("kw,field", [({"families": "path,tree"}, "--families"),
                                       ({"Ns": "4,x"}, "--N"), ({"Ns": "1"}, "--N"),
+                                      ({"Ns": [5.5]}, "--N"),
                                       ({"seeds": "-1"}, "--seeds")])
 def test_plan_refuses_bad_input(kw, field):
     if "seeds" in kw:
@@ -97,6 +98,26 @@ def test_the_h2_rows_are_the_norms_of_the_workspace(reference):
     assert row["lhs"] == pytest.approx(h.value, rel=1e-12)
 
 
+def test_plan_counts_a_repeated_value_once_and_takes_plain_numbers():
+    assert len(sweep.plan("path", "5,5", "1", [4.0, 4.0], "0.0004", "paper", "x")) == 1
+    assert len(sweep.plan("random", 40, 1, [4.0], "0.0004", "paper", "x")) == 1
+
+
+def test_a_resumed_file_answers_only_the_question_asked(tmp_path):
+    # the same graph and rho under another model or claim selection is another task, and the
+    # summary shows the selection's rows only (an earlier version took the old rows)
+    db = str(tmp_path / "two.sqlite")
+    a = api.run_sweep(db=db, families="path", N="5", rho="4")
+    b = api.run_sweep(db=db, families="path", N="5", rho="4", model="double-integrator")
+    c = api.run_sweep(db=db, families="path", N="5", rho="4", claims="thm1.W2")
+    assert (a.counts["ran"], b.counts["ran"], c.counts["ran"]) == (1, 1, 1)
+    h2 = {next(x["lhs"] for x in r.rows if x["claim"] == "norms.h2_xbar.full") for r in (a, b)}
+    assert len(h2) == 2                       # two models, two norms
+    assert {x["claim"] for x in c.rows} >= {"thm1.W2"}
+    assert "thm1.W2" not in {x["claim"] for x in a.rows}
+    assert len(a.tasks) == len(b.tasks) == 1
+
+
 def test_resume_skips_finished_tasks(tmp_path, reference):
     db = str(tmp_path / "part.sqlite")
     tasks = _plan()
@@ -105,6 +126,7 @@ def test_resume_skips_finished_tasks(tmp_path, reference):
     again = sweep.run_sweep(tasks, db)
     assert first["ran"] == 2 and again == {"planned": 6, "skipped": 2, "ran": 4, "failed": 0}
     after = {t["task"]: t["seconds"] for t in sweep.SweepStore(db).tasks()}
+    assert len(before) == 2 and len(after) == 6
     assert all(after[k] == v for k, v in before.items())   # not redone
     assert _rows(db) == reference
 
@@ -167,6 +189,15 @@ def test_sweep_bad_input_is_one_line(tmp_path, args, needle):
                           str(tmp_path / "x.sqlite"), *args], capture_output=True, text=True)
     assert out.returncode == 2
     assert out.stderr.startswith(needle) and out.stderr.count("\n") == 1, out.stderr
+
+
+def test_a_bad_scheduler_leaves_no_file(tmp_path):
+    db = tmp_path / "none.sqlite"
+    out = subprocess.run([sys.executable, "-m", "verify", "sweep", "--db", str(db),
+                          "--families", "path", "--N", "4", "--scheduler", "notanaddress"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and out.stderr.startswith("error: --scheduler:"), out.stderr
+    assert not db.exists()
 
 
 def test_a_file_that_is_not_a_sweep_is_refused(tmp_path):

@@ -784,7 +784,8 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
     counts = _sweep.run_sweep(tasks, db, workers=workers, scheduler=scheduler, quiet=quiet)
     store = _sweep.SweepStore(db)
     try:
-        rows, done = store.rows(), store.tasks()
+        keys = [t.key for t in tasks]
+        rows, done = store.rows(keys), store.tasks(keys)
     finally:
         store.close()
     if out is not None:

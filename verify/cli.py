@@ -117,11 +117,12 @@ def build_parser():
                      help="comma-separated families (default: %(default)s)")
     swp.add_argument("--N", default="10,100", help="comma-separated numbers of agents "
                      "(default: %(default)s)")
-    swp.add_argument("--seeds", default="1", help="seeds of the random and nospan families "
-                     "(default: %(default)s)")
+    swp.add_argument("--seeds", default="1", help="comma-separated seed values of the random "
+                     "and nospan families, e.g. 1,2,3 (default: %(default)s)")
     swp.add_argument("--rho", default="4,10", help="comma-separated rho (default: %(default)s)")
     swp.add_argument("--delta", default="0.0004", help="Protocol 2's delta: a number or "
-                     "'auto' (default: %(default)s, the paper's)")
+                     "'auto' (default: %(default)s, the paper's, which admits Q_rho only up to "
+                     "rho ~ 11: give auto for larger rho)")
     swp.add_argument("--model", default="paper", help="built-in name or file (default: paper)")
     swp.add_argument("--claims", default=None, help="comma-separated globs on claim ids "
                      "(default: the hypotheses and both synchronization claims)")
@@ -305,7 +306,7 @@ def cmd_norms(args, out):
         if args.json == "-":
             return 0
     out.write(f"{'protocol':<8} {'graph':<12} {'rho':>8} {'delta':>10} {'h2_xbar':>12} "
-              f"{'h2_pair_max':>12} {'pair':>8}  status\n")
+              f"{'h2_pair_max':>12} {'pair':>8} {'hinf_xbar':>21}  status\n")
     for r in result.records:
         delta = f"{r['delta']:.4g}" if r.get("delta") else "-"
         h2 = f"{r['h2_xbar']:.6g}" if "h2_xbar" in r else "-"
@@ -313,7 +314,7 @@ def cmd_norms(args, out):
         pair = ",".join(map(str, r.get("h2_pairwise_argmax", []))) or "-"
         status = r["status"] + (f": {r['reason']}" if "reason" in r else "")
         out.write(f"{r['protocol']:<8} {r['graph']:<12} {r['rho']:>8g} {delta:>10} {h2:>12} "
-                  f"{pm:>12} {pair:>8}  {status}\n")
+                  f"{pm:>12} {pair:>8} {_hinf_cell(r.get('hinf_xbar')):>21}  {status}\n")
     return 0
 
 
@@ -321,14 +322,11 @@ def cmd_sweep(args, out):
     from verify import api, sweep_report
 
     try:
-        result = api.run_sweep(families=args.families, N=args.N, seeds=args.seeds,
-                               rho=args.rho, delta=args.delta, model=args.model,
-                               claims=args.claims, db=args.db, workers=args.workers,
-                               scheduler=args.scheduler, out=args.out, quiet=args.quiet)
-    except InputError as exc:
-        if exc.field in _FLAG_OF:
-            raise InputError(_FLAG_OF[exc.field], exc.expected) from None
-        raise
+        result = _sweep(api, args)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"error: interrupted: the tasks finished so far are in {args.db}; "
+                         "the same command resumes\n")
+        return 130
     out.write(f"{result.counts['planned']} task(s): {result.counts['ran']} run now, "
               f"{result.counts['skipped']} done before (from {args.db})"
               + (f", {result.counts['failed']} failed" if result.counts["failed"] else "")
@@ -343,6 +341,27 @@ def cmd_sweep(args, out):
     if args.out:
         out.write(f"wrote {args.out}\n")
     return EXIT_INTERNAL if result.counts["failed"] else 0
+
+
+def _sweep(api, args):
+    try:
+        return api.run_sweep(families=args.families, N=args.N, seeds=args.seeds,
+                             rho=args.rho, delta=args.delta, model=args.model,
+                             claims=args.claims, db=args.db, workers=args.workers,
+                             scheduler=args.scheduler, out=args.out, quiet=args.quiet)
+    except InputError as exc:
+        if exc.field in _FLAG_OF:
+            raise InputError(_FLAG_OF[exc.field], exc.expected) from None
+        raise
+
+
+def _hinf_cell(h):
+    """[lower, upper] of an H-infinity record, '>= lower' when only a lower bound is known."""
+    if not isinstance(h, dict) or h.get("lower") is None:
+        return "-"
+    if h.get("upper") is None:
+        return f">= {h['lower']:.6g}"
+    return f"[{h['lower']:.6g}, {h['upper']:.6g}]"
 
 
 COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_report,

@@ -70,27 +70,46 @@ class SweepTask:
 
     @property
     def key(self):
-        return f"{self.graph}|rho={self.rho!r}|delta={self.delta}"
+        """Everything the task's rows depend on: a resumed sweep with another model, claim
+        selection or delta runs its tasks anew instead of taking rows that answer another
+        question."""
+        return (f"{self.graph}|rho={self.rho!r}|delta={self.delta}|model={self.model}"
+                f"|claims={self.claims}")
 
 
-def _positive_ints(text, field):
-    try:
-        values = [int(t) for t in str(text).split(",") if t.strip()]
-    except ValueError:
-        values = []
-    if not values or any(v < 0 for v in values):
-        raise InputError(field, f"expected comma-separated integers >= 0, got {text!r}")
-    return values
+def _ints(values, field, low):
+    """Distinct integers >= low, in the given order, from '1,2' or a sequence or an int."""
+    if isinstance(values, str):
+        items = [t.strip() for t in values.split(",") if t.strip()]
+    elif isinstance(values, (int, float)):
+        items = [values]
+    else:
+        items = list(values)
+    out = []
+    for v in items:
+        try:
+            ok = float(v) == int(float(v))
+            v = int(float(v))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok or isinstance(v, bool) or v < low:
+            raise InputError(field, f"expected comma-separated integers >= {low}, got "
+                                    f"{values!r}")
+        if v not in out:
+            out.append(v)
+    if not out:
+        raise InputError(field, f"expected comma-separated integers >= {low}, got {values!r}")
+    return out
 
 
 def plan(families, Ns, seeds, rhos, delta, model, claim_patterns):
     """The tasks of a sweep, in a fixed order (family, N, seed, rho); a seed applies to the
-    seeded families only.
+    seeded families only; repeated values count once.
 
     Raises
     ------
     InputError
-        An unknown family, or an N the family does not accept.
+        An unknown family, or an N, seed or rho that is not valid.
     """
     from verify.graph import builtin_graph
 
@@ -100,21 +119,22 @@ def plan(families, Ns, seeds, rhos, delta, model, claim_patterns):
     if bad or not fams:
         raise InputError("--families", f"expected a comma-separated subset of "
                                        f"{', '.join(FAMILIES)}, got {families!r}")
-    Ns = _positive_ints(Ns, "--N") if isinstance(Ns, str) else list(Ns)
-    seeds = _positive_ints(seeds, "--seeds") if isinstance(seeds, str) else list(seeds)
+    fams = list(dict.fromkeys(fams))
+    Ns = _ints(Ns, "--N", 2)
+    seeds = _ints(seeds, "--seeds", 0)
+    rhos = list(dict.fromkeys(float(r) for r in rhos))
     tasks = []
     for fam in fams:
         for N in Ns:
             for seed in (seeds if fam in SEEDED else [None]):
-                task = SweepTask(fam, int(N), seed, 0.0, str(delta), str(model),
-                                 claim_patterns)
+                first = SweepTask(fam, N, seed, 0.0, str(delta), str(model), claim_patterns)
                 try:
-                    builtin_graph(task.graph)
+                    builtin_graph(first.graph)
                 except InputError as exc:
                     raise InputError("--N", exc.expected) from None
                 for rho in rhos:
-                    tasks.append(SweepTask(fam, int(N), seed, float(rho), str(delta),
-                                           str(model), claim_patterns))
+                    tasks.append(SweepTask(fam, N, seed, rho, str(delta), str(model),
+                                           claim_patterns))
     return tasks
 
 
@@ -164,6 +184,9 @@ def _task_rows(task):
             now = time.time()
             case = _case_at(result, task.rho)
             reason = (case.extra.get("reason") if case is not None else None) or result.reason
+            if case is not None and case.verdict is not result.verdict:
+                # the claim's own verdict differs (a step it uses, another rho): say why
+                reason = result.reason
             rows.append({"claim": result.claim.id, "verdict": result.verdict.value,
                          "lhs": _number(case.lhs) if case is not None else None,
                          "rhs": _number(case.rhs) if case is not None else None,
@@ -220,17 +243,25 @@ class SweepStore:
             self.db.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)",
                                 [(k, json.dumps(v)) for k, v in items.items()])
 
-    def rows(self):
-        cur = self.db.execute("SELECT family, N, seed, rho, claim, verdict, lhs, rhs, seconds,"
-                              " reason FROM results ORDER BY family, N, seed, rho, claim")
+    def rows(self, keys=None):
+        """The result rows, of the tasks ``keys`` only when given (a file may hold several
+        sweeps: other models, claims or deltas)."""
+        cur = self.db.execute("SELECT task, family, N, seed, rho, claim, verdict, lhs, rhs, "
+                              "seconds, reason FROM results ORDER BY family, N, seed, rho, "
+                              "claim")
         names = [d[0] for d in cur.description]
-        return [dict(zip(names, r)) for r in cur.fetchall()]
+        rows = [dict(zip(names, r)) for r in cur.fetchall()]
+        keep = set(keys) if keys is not None else None
+        return [{k: v for k, v in r.items() if k != "task"} for r in rows
+                if keep is None or r["task"] in keep]
 
-    def tasks(self):
+    def tasks(self, keys=None):
         cur = self.db.execute("SELECT task, family, N, seed, rho, status, seconds, reason "
                               "FROM tasks ORDER BY family, N, seed, rho")
         names = [d[0] for d in cur.description]
-        return [dict(zip(names, r)) for r in cur.fetchall()]
+        keep = set(keys) if keys is not None else None
+        return [dict(zip(names, r)) for r in cur.fetchall()
+                if keep is None or r[0] in keep]
 
     def close(self):
         self.db.close()
@@ -248,7 +279,7 @@ def _executor(workers, scheduler):
             raise InputError("--scheduler", "expected dask.distributed to be installed "
                                             "(pip install 'dask[distributed]')") from None
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout="5s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError("--scheduler", f"expected a reachable Dask scheduler address, "
                                             f"got {scheduler!r}: {exc}") from None
@@ -261,9 +292,15 @@ def _executor(workers, scheduler):
     if workers <= 1:
         yield lambda tasks: (run_task(t) for t in tasks)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers)
+    try:
         yield lambda tasks: (f.result() for f in as_completed(
             [pool.submit(run_task, t) for t in tasks]))
+    except BaseException:
+        # interrupted: drop the queued tasks instead of running them out
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
 
 
 def run_sweep(tasks, db, workers=1, scheduler=None, quiet=True, on_task=None):
@@ -276,18 +313,23 @@ def run_sweep(tasks, db, workers=1, scheduler=None, quiet=True, on_task=None):
     """
     from verify import progress
 
-    store = SweepStore(db)
+    if workers > 1 or scheduler:
+        # Worker processes get the BLAS limit from the environment, as the main one.
+        os.environ.setdefault("VERIFY_BLAS_THREADS", "1")
+    # the executor first: a bad --scheduler is refused before the file is created
+    with _executor(workers, scheduler) as results:
+        return _run_into(SweepStore(db), tasks, results, quiet, on_task, progress)
+
+
+def _run_into(store, tasks, results, quiet, on_task, progress):
     try:
         finished = store.done()
         todo = [t for t in tasks if t.key not in finished]
         store.set_meta(planned=len(tasks), model=tasks[0].model if tasks else None,
                        claims=tasks[0].claims if tasks else None)
         failed = 0
-        if workers > 1 or scheduler:
-            # Worker processes get the BLAS limit from the environment, as the main one.
-            os.environ.setdefault("VERIFY_BLAS_THREADS", "1")
         with progress.bar(len(todo), "sweep", show=None if not quiet else False,
-                          unit="task") as bar, _executor(workers, scheduler) as results:
+                          unit="task") as bar:
             for task, status, seconds, reason, rows in results(todo):
                 store.record(task, status, seconds, reason, rows)
                 failed += status != "done"

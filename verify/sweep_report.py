@@ -122,7 +122,7 @@ def h2_figures(rows, outdir):
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel(x_name if x_name == "N" else "rho")
-            ax.set_ylabel("||T_{w x-bar}||_H2")
+            ax.set_ylabel("H2 norm of T (w to x-bar)")
             ax.set_title(f"Protocol {'1 (full state)' if protocol == 'full' else '2 (partial)'}")
             ax.grid(True, which="both", alpha=0.3)
             if ax.get_legend_handles_labels()[0]:
@@ -159,7 +159,7 @@ def _lines(rows, protocol, x_name):
             out[f"{r['family']}, rho={r['rho']:g}"][r["N"]].append(r["lhs"])
         else:
             out[f"{r['family']}, N={r['N']}"][r["rho"]].append(r["lhs"])
-    return [(k, v) for k, v in sorted(out.items()) if len(v) > 1]
+    return [(k, v) for k, v in sorted(out.items()) if v]
 
 
 def markdown(rows, tasks, figures, patterns=None):
