@@ -353,7 +353,8 @@ def test_no_admissible_Q_at_the_given_delta_is_not_applicable():
 
 @pytest.mark.parametrize("model, claim_ids", [
     ("double-integrator", ["thm2", "thm2.*"]),
-    ("mimo4", ["thm2.sync", "thm2.V0", "thm2.tweinf"])])
+    # 80 s on two cores (its Q_rho needs mpmath along the tail): with the slow checks
+    pytest.param("mimo4", ["thm2.sync", "thm2.V0", "thm2.tweinf"], marks=pytest.mark.slow)])
 def test_other_models_end_to_end(model, claim_ids):
     w = Workspace(Selection(builtin_model(model), [builtin_graph("paper-N3")],
                             default_cases([RHO], "auto")))
