@@ -313,12 +313,18 @@ def run_sweep(tasks, db, workers=1, scheduler=None, quiet=True, on_task=None):
     """
     from verify import progress
 
-    if workers > 1 or scheduler:
-        # Worker processes get the BLAS limit from the environment, as the main one.
-        os.environ.setdefault("VERIFY_BLAS_THREADS", "1")
-    # the executor first: a bad --scheduler is refused before the file is created
-    with _executor(workers, scheduler) as results:
-        return _run_into(SweepStore(db), tasks, results, quiet, on_task, progress)
+    before = os.environ.get("VERIFY_BLAS_THREADS")
+    if (workers > 1 or scheduler) and before is None:
+        # local worker processes inherit the main one's one-thread BLAS through the
+        # environment (each task also sets it itself, on any cluster)
+        os.environ["VERIFY_BLAS_THREADS"] = "1"
+    try:
+        # the executor first: a bad --scheduler is refused before the file is created
+        with _executor(workers, scheduler) as results:
+            return _run_into(SweepStore(db), tasks, results, quiet, on_task, progress)
+    finally:
+        if before is None:
+            os.environ.pop("VERIFY_BLAS_THREADS", None)
 
 
 def _run_into(store, tasks, results, quiet, on_task, progress):
