@@ -11,6 +11,7 @@ from verify.graph import builtin_graph
 from verify.lyapunov import hurwitz_certificate
 from verify.model import builtin_model
 from verify.records import pairwise_h2
+from verify.tolerances import DEFAULT
 from verify.workspace import Workspace, default_selection
 
 GRAPHS = ["paper-N3", "paper-N20", "random:25:3", "path:12", "star:15", "ring:10",
@@ -188,3 +189,14 @@ def test_workspace_takes_the_structured_route_above_the_dense_size():
     assert ws.certificate("full", graph, 4.0).certified
     small = _ws("random:30:1")
     assert not small.structured(small.graphs[0])
+
+
+def test_coupled_type_with_a_tiny_graph_decay_falls_back_to_the_closed_lhp_decision():
+    # alpha = 1e-6 (a long ring): F - beta I for a 10 x 10 Jordan block at 0 and beta ~ 1e-6 is
+    # too ill-conditioned to certify in float64; Re lambda(F) <= 0, decided exactly, still
+    # proves the coupled type Hurwitz with decay |gamma| alpha. An eigenvalue at +1e-3 does not.
+    F = 3.0 * np.diag(np.ones(9), 1)
+    decay, reason = kron_norms._coupled_type(F, -1.0, 1e-6, DEFAULT)
+    assert decay == pytest.approx(1e-6) and "every eigenvalue of F has Re <= 0" in reason
+    decay, reason = kron_norms._coupled_type(F + 1e-3 * np.eye(10), -1.0, 1e-6, DEFAULT)
+    assert decay is None and "Re lambda(F) <= 0 is false" in reason

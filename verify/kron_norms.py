@@ -126,7 +126,16 @@ def rump_positive_definite(Y):
 
 
 def _coupled_type(F, gamma, alpha, tol):
-    """Decay of I kron F + gamma L-bar kron I from Re mu >= alpha: (decay or None, reason)."""
+    """Decay of I kron F + gamma L-bar kron I from Re mu >= alpha: (decay or None, reason).
+
+    A checked certificate of F - beta I (beta a fraction of |gamma| alpha) proves Re lambda(F)
+    <= beta - its decay. Where beta is tiny (long rings and paths make alpha small) and F has
+    eigenvalues on the axis (integrators), that certificate is too ill-conditioned for float64;
+    then Re lambda(F) <= 0, decided as ``cond.closed_lhp`` decides it (exactly, by the
+    characteristic polynomial over Q, when an eigenvalue is near the axis), gives decay
+    |gamma| alpha."""
+    from verify.conditions import closed_lhp
+
     if not (np.isreal(gamma) and gamma < 0):
         return None, f"coupling {gamma} is not a negative real: no structured argument"
     margin = -gamma * alpha
@@ -137,8 +146,14 @@ def _coupled_type(F, gamma, alpha, tol):
             decay = margin - beta + cert.decay_bound
             return decay, (f"agent block: F - {beta:.3g} I certified Hurwitz, so every "
                            f"eigenvalue of the coupled type has Re <= {-decay:.4g}")
+    lhp = closed_lhp(F, tol)
+    if lhp.holds:
+        return margin, (f"agent block: every eigenvalue of F has Re <= 0 ({lhp.reason}), so "
+                        f"every eigenvalue of the coupled type has Re <= {-margin:.4g}")
+    verdict = "false" if lhp.holds is False else "not decided"
     return None, (f"agent block: F - beta I not certified Hurwitz for beta up to "
-                  f"{0.9 * margin:.3g} (= 0.9 |gamma| alpha): {cert.reason}")
+                  f"{0.9 * margin:.3g} (= 0.9 |gamma| alpha): {cert.reason}; and Re "
+                  f"lambda(F) <= 0 is {verdict}: {lhp.reason}")
 
 
 def structured_certificate(kl, sf, tol=DEFAULT, graph=None):
