@@ -47,7 +47,7 @@ from verify import claims, conditions, simulate
 from verify.claims import Case, Rigor, Verdict
 from verify.errors import NotApplicableError, UntrustworthyError, VerifyError
 from verify.protocols import pairwise_selector
-from verify.records import pairwise_h2
+from verify.records import pairwise_max
 
 # A case holds when |estimate - H2^2| plus the H2 error bound is within HOLD_SE standard
 # errors, is violated when it exceeds VIOLATION_SE standard errors after subtracting the error
@@ -137,13 +137,11 @@ def _stable_loop(ws, protocol, graph, rho, spec):
 def _outputs(h2, loop):
     """[(name, C, H2 enclosure (value, lower, upper))] for x-bar and the largest pair."""
     red = loop.proof
-    scale = h2.residual / (1 - h2.certificate.residual)
-    vals, lo, hi = pairwise_h2(h2.gramian, h2.certificate.Y, scale, loop.N, loop.n)
-    i, j = max(vals, key=vals.get)
+    (i, j), value, lo, hi, _, _ = pairwise_max(h2, loop.N, loop.n)
     S = pairwise_selector(i, j, loop.N, loop.n)
     Cp = S @ red.C
     return [("x-bar (stacked)", red.C, (h2.value, h2.lower, h2.upper)),
-            (f"pair ({i}, {j})", Cp, (vals[(i, j)], lo[(i, j)], hi[(i, j)]))]
+            (f"pair ({i}, {j})", Cp, (value, lo, hi))]
 
 
 def gramian_error(h2):

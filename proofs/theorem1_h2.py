@@ -19,13 +19,15 @@ from proofs.cases import (FINAL_BOUND_REL_ERROR, SEARCH_RHO, all_corrected_hold,
                           searched_beyond, tail_coverage, tail_summary, tail_verdict_cases,
                           worst_ratio)
 from proofs.theorem1 import graph_free_argument
-from verify import asymptotics, claims, norms, tail
+from verify import asymptotics, claims, norms, tail, workspace
 from verify.claims import Case, Rigor, Verdict
 from verify.errors import VerifyError
 
 # The agent-size and loop norms are computed directly up to this rho, and by the exact time
-# scaling (verify.asymptotics) beyond, where the direct realization spans rho against 1.
-DIRECT_RHO_MAX = SEARCH_RHO[-1]
+# scaling (verify.asymptotics) beyond, where the direct realization spans rho against 1 (the
+# workspace's threshold, which the loop norms use through Workspace.h2_protocol1; it is the
+# top of the search ladder SEARCH_RHO).
+DIRECT_RHO_MAX = workspace.DIRECT_RHO_MAX
 EPSILON_GRID_LABEL = "25 log-spaced points from 1e-6 to 1 and the limit eps -> 0"
 STRUCTURAL_ARGUMENT = ("exact time scaling s = rho sigma: H2(rho) = H2(G_eps) / sqrt(rho), "
                        "G_eps -> G_0 Hurwitz on im B (verify.asymptotics)")

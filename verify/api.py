@@ -770,10 +770,8 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
     delta_text = str(delta).strip()
     parse_delta(delta_text)
     load_model(model)  # refused here, once, rather than in every task
-    patterns = claims if claims is not None else _sweep.DEFAULT_CLAIMS
-    unknown = _claims.unknown_patterns([p.strip() for p in patterns.split(",") if p.strip()])
-    if unknown:
-        raise InputError("--claims", f"no claim id matches {unknown[0]!r} (see 'verify list')")
+    patterns = ",".join(_claim_patterns(claims if claims is not None else
+                                        _sweep.DEFAULT_CLAIMS))
     if not isinstance(workers, int) or workers < 1:
         raise InputError("--workers", f"expected an integer >= 1, got {workers!r}")
     if out is not None:

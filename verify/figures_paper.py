@@ -32,7 +32,7 @@ from verify.conditions import spanning_tree
 from verify.errors import VerifyError
 from verify.figure_files import new_figure, save_figure
 from verify.protocols import pairwise_selector
-from verify.records import pairwise_h2
+from verify.records import pairwise_h2, pairwise_max
 from verify.workspace import PAPER_DELTA, PAPER_RHO
 
 __all__ = ["paper_figures", "example_cases", "FIGURE_MAX_N"]
@@ -142,9 +142,7 @@ def _noise_run(ws, graph, rho, delta, horizon, seed, pair):
 def _worst_pair(ws, graph, rho, delta):
     loop = ws.loop("partial", graph, rho, delta)
     h2 = ws.h2("partial", graph, rho, delta)
-    scale = h2.residual / (1 - h2.certificate.residual)
-    vals, _, _ = pairwise_h2(h2.gramian, h2.certificate.Y, scale, loop.N, loop.n)
-    return max(vals, key=vals.get)
+    return pairwise_max(h2, loop.N, loop.n)[0]
 
 
 # ---------------------------------------------------------------------------------------------

@@ -32,7 +32,8 @@ from scipy.linalg import blas
 
 from verify.kron_solve import elementary_solve
 
-__all__ = ["KronLoop", "SchurForm", "kron_loop", "graph_schur", "schur_form", "gramian"]
+__all__ = ["KronLoop", "SchurForm", "kron_loop", "graph_schur", "schur_form", "gramian",
+           "block_slice"]
 
 
 @dataclass(frozen=True)
@@ -180,8 +181,9 @@ def _rhs_slice(sf, s, t, p, q, identity):
     return (sf.H[s][p] @ sf.H[t][q].conj()) * sf.graph_rhs(s, t)
 
 
-def _slice(X, s, t, p, q):
-    """Entry pair (p, q) of W_st from the stored upper blocks (W_ts = W_st^H)."""
+def block_slice(X, s, t, p, q):
+    """Entry pair (p, q) of W_st from the stored upper blocks (W_ts = W_st^H), in Schur or
+    original coordinates alike."""
     if s <= t:
         return X[(s, t)][p, q]
     return X[(t, s)][q, p].conj().T
@@ -205,10 +207,10 @@ def _coupling_slice(sf, X, s, t, p, q, out):
     for (a, b), Fh in sf.F.items():
         if a == s:
             for pp in range(Fh.shape[1]):
-                _axpy(out, Fh[p, pp], _slice(X, b, t, pp, q))
+                _axpy(out, Fh[p, pp], block_slice(X, b, t, pp, q))
         if a == t:
             for qq in range(Fh.shape[1]):
-                _axpy(out, np.conj(Fh[q, qq]), _slice(X, s, b, p, qq))
+                _axpy(out, np.conj(Fh[q, qq]), block_slice(X, s, b, p, qq))
 
 
 def _known_terms(sf, X, Z, s, t, p, q, identity):

@@ -15,6 +15,7 @@ which the residual shows.
 import numpy as np
 import scipy.sparse as sp
 
+from verify.kron import block_slice
 from verify.threads import wide_blas
 from verify.tolerances import EPS
 
@@ -33,7 +34,6 @@ class GraphMatrix:
         self.inner = int(max(nnz_rows.max(), np.count_nonzero(Lbar, axis=0).max()))
         self.sparse = nnz_rows.sum() < SPARSE_FILL * k * k
         self.L = sp.csr_array(Lbar) if self.sparse else Lbar
-        self.LT = sp.csr_array(Lbar.T) if self.sparse else Lbar.T
         self.absL = np.abs(Lbar)
 
     def left(self, Z):
@@ -42,7 +42,7 @@ class GraphMatrix:
 
     def right(self, Z):
         """Z L-bar^T."""
-        return (self.L @ Z.T).T if self.sparse else Z @ self.LT
+        return (self.L @ Z.T).T if self.sparse else Z @ self.L.T
 
 
 def to_original(kl, sf, X):
@@ -81,10 +81,6 @@ def to_original(kl, sf, X):
     return out
 
 
-def _slice(W, s, t, p, q):
-    return W[(s, t)][p, q] if s <= t else W[(t, s)][q, p].T
-
-
 def _rhs(kl, s, t, p, q, identity, cache):
     if identity:
         return np.eye(kl.size) if s == t and p == q else None
@@ -104,11 +100,11 @@ def _residual_slice(kl, G, W, s, t, p, q, identity, cache):
         if a == s:
             for pp in range(F.shape[1]):
                 if F[p, pp] != 0:
-                    R += F[p, pp] * _slice(W, b, t, pp, q)
+                    R += F[p, pp] * block_slice(W, b, t, pp, q)
         if a == t:
             for qq in range(F.shape[1]):
                 if F[q, qq] != 0:
-                    R += F[q, qq] * _slice(W, s, b, p, qq)
+                    R += F[q, qq] * block_slice(W, s, b, p, qq)
     if kl.gamma[s] != 0:
         R += kl.gamma[s] * G.left(W[(s, t)][p, q])
     if kl.gamma[t] != 0:

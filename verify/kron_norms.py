@@ -26,7 +26,8 @@ import scipy.linalg as sla
 from verify import kron, kron_check
 from verify.errors import UntrustworthyError
 from verify.kron_solve import quasi_sylvester
-from verify.lyapunov import hurwitz_certificate, norm2_upper, residual_rounding_bound
+from verify.lyapunov import (HurwitzCertificate, hurwitz_certificate, norm2_upper,
+                             residual_rounding_bound)
 from verify.tolerances import DEFAULT, EPS
 
 __all__ = ["StructuredCertificate", "StructuredH2", "structured_certificate",
@@ -35,31 +36,19 @@ __all__ = ["StructuredCertificate", "StructuredH2", "structured_certificate",
 
 
 @dataclass(frozen=True)
-class StructuredCertificate:
+class StructuredCertificate(HurwitzCertificate):
     """A Hurwitz decision for a KronLoop built from agent- and graph-sized certificates.
 
-    Attributes mirror ``verify.lyapunov.HurwitzCertificate`` (``Y`` is None: the certificate
-    is the set of its parts, listed in ``parts``).
+    A ``verify.lyapunov.HurwitzCertificate`` (same status, decay and reason, read the same way
+    by the claims) whose ``Y`` is None: the certificate is the set of its parts, listed in
+    ``parts``; ``graph`` is the ``GraphDecay`` it used (None when no type is coupled).
     """
 
-    status: str
-    unstable_count: int | None
-    decay_bound: float | None
-    residual: float
-    reason: str
-    parts: tuple
+    parts: tuple = ()
     graph: object = None
-    Y: None = None
-    scaling: None = None
-
-    @property
-    def certified(self):
-        return self.status == "hurwitz"
 
     def summary(self):
-        return {"status": self.status, "unstable_count": self.unstable_count,
-                "decay_bound": self.decay_bound, "residual": self.residual,
-                "reason": self.reason, "method": "structured (block triangular, Kronecker sum)"}
+        return {**super().summary(), "method": "structured (block triangular, Kronecker sum)"}
 
 
 def graph_decay(U, T, Lbar, tol=DEFAULT):
@@ -178,9 +167,9 @@ def structured_certificate(kl, sf, tol=DEFAULT, graph=None):
             residuals.append(cert.residual)
             if cert.status == "unstable":
                 return StructuredCertificate(
-                    "unstable", cert.unstable_count * kl.size, None, cert.residual,
+                    "unstable", cert.unstable_count * kl.size, None, cert.residual, None,
                     f"type {name}: its agent block is certified unstable, and the loop has "
-                    f"N - 1 copies of it: {cert.reason}", tuple(parts))
+                    f"N - 1 copies of it: {cert.reason}", parts=tuple(parts))
             if not cert.certified:
                 return _undecided(parts, residuals, f"type {name}: {cert.reason}")
             decays.append(cert.decay_bound)
@@ -198,14 +187,14 @@ def structured_certificate(kl, sf, tol=DEFAULT, graph=None):
         decays.append(decay)
     decay = float(min(decays))
     return StructuredCertificate(
-        "hurwitz", 0, decay, float(max(residuals, default=0.0)),
+        "hurwitz", 0, decay, float(max(residuals, default=0.0)), None,
         f"block-triangular cascade of certified blocks: every eigenvalue has Re <= "
-        f"{-decay:.4g}", tuple(parts), graph=alpha)
+        f"{-decay:.4g}", parts=tuple(parts), graph=alpha)
 
 
 def _undecided(parts, residuals, reason):
     return StructuredCertificate("undecided", None, None, float(max(residuals, default=np.inf)),
-                                 reason, tuple(parts))
+                                 None, reason, parts=tuple(parts))
 
 
 @dataclass(frozen=True)
