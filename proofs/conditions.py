@@ -11,13 +11,8 @@ arithmetic on the stored data has rigor ``symbolic``. The numbers behind each de
 counts) are in the case's ``condition.data``.
 """
 
-import functools
-
-import numpy as np
-
 from verify import claims, conditions
 from verify.claims import Case, Result, Rigor, Verdict
-from verify.errors import VerifyError
 
 T1, T2 = "Theorem 1 (mainthm2)", "Theorem 2 (mainthm4)"
 HYPOTHESIS_FAILS = "hypothesis fails for this input: "
@@ -61,26 +56,6 @@ def _single(claim_id, cond, ws, method, coverage, lhs=None, rhs=None,
                   details={"letters": cond.letters})
 
 
-def guarded(claim_id):
-    """Turn any numerical exception of a check into an inconclusive Result, so that
-    ``verify run`` completes whatever the input (VerifyError is already handled by
-    run_claims; numpy/scipy raise their own types)."""
-
-    def wrap(check):
-        @functools.wraps(check)
-        def run(ws):
-            try:
-                return check(ws)
-            except (VerifyError, np.linalg.LinAlgError, ValueError, ArithmeticError,
-                    ZeroDivisionError) as exc:
-                return Result(claims.REGISTRY[claim_id], Verdict.INCONCLUSIVE,
-                              Rigor.NUMERICAL, f"the check could not complete: "
-                              f"{type(exc).__name__}: {exc}")
-        return run
-
-    return wrap
-
-
 def _pbh_margin(cond):
     """lhs = rank band (rank tolerance + eigenvalue band), rhs = smallest PBH singular value
     (holds by floating point when rhs > lhs); none when the exact test decided."""
@@ -96,7 +71,6 @@ def _pbh_margin(cond):
     ref=f"{T1} 1(a); {T2} 1(a) (first half)",
     statement="(A, B) is stabilizable: rank [A - lambda I, B] = n for every eigenvalue "
               "lambda of A with Re(lambda) >= 0 (PBH test).")
-@guarded("cond.stabilizable")
 def cond_stabilizable(ws):
     cond = conditions.stabilizable(ws.model.A, ws.model.B, ws.tol)
     lhs, rhs = _pbh_margin(cond)
@@ -112,7 +86,6 @@ def cond_stabilizable(ws):
     ref=f"{T2} 1(a) (second half); a hypothesis of Theorem 2 only (Theorem 1 has C = I)",
     statement="(C, A) is detectable: rank [A - lambda I; C] = n for every eigenvalue lambda "
               "of A with Re(lambda) >= 0 (PBH test). Assumed by Theorem 2 only.")
-@guarded("cond.detectable")
 def cond_detectable(ws):
     cond = conditions.detectable(ws.model.A, ws.model.C, ws.tol)
     lhs, rhs = _pbh_margin(cond)
@@ -127,7 +100,6 @@ def cond_detectable(ws):
     "cond.closed_lhp",
     ref=f"{T1} 1(b); {T2} 1(b)",
     statement="All eigenvalues of A are in the closed left half plane.")
-@guarded("cond.closed_lhp")
 def cond_closed_lhp(ws):
     cond = conditions.closed_lhp(ws.model.A, ws.tol)
     lhs = rhs = None
@@ -148,7 +120,6 @@ def cond_closed_lhp(ws):
     statement="(A, E, C, 0) is minimum phase (every invariant zero has Re < 0) and left "
               "invertible (the system matrix [[A - sI, E], [C, 0]] has normal rank n + w). "
               "Assumed by Theorem 2 only.")
-@guarded("cond.min_phase_left_invertible")
 def cond_min_phase(ws):
     m = ws.model
     cond = conditions.min_phase_left_invertible(m.A, m.E, m.C, ws.tol)
@@ -170,7 +141,6 @@ def cond_min_phase(ws):
     ref=f"{T1} 1(c); {T2} 1(d)",
     statement="The graph describing the communication topology contains a directed "
               "spanning tree.")
-@guarded("cond.spanning_tree")
 def cond_spanning_tree(ws):
     conds = [conditions.spanning_tree(g) for g in ws.graphs]
     cases = [_case(c, graph=g.name) for c, g in zip(conds, ws.graphs)]
@@ -196,7 +166,6 @@ def cond_spanning_tree(ws):
     "cond.imE_in_imB",
     ref=f"{T1} 1(d) (eqtc); {T2} 1(e)",
     statement="im E is contained in im B, i.e. E = B X with X = B^+ E.")
-@guarded("cond.imE_in_imB")
 def cond_imE_in_imB(ws):
     cond = conditions.im_E_in_im_B(ws.model.B, ws.model.E, ws.tol)
     lhs, rhs = cond.data["max_column_residual"], cond.data["bound"]

@@ -31,9 +31,6 @@ Which input witnesses each claim (``details["witness_source"]``, ``witness_model
   needs an input that violates it: a built-in counterexample agent (or graph), named.
 """
 
-import functools
-import traceback
-
 import numpy as np
 import scipy.linalg as sla
 
@@ -44,7 +41,6 @@ from verify.graph import builtin_graph
 from verify.model import AgentModel
 from verify.tolerances import EPS
 from verify.workspace import PAPER_DELTA
-from proofs.conditions import guarded
 
 GENERAL = "witnessed-general"
 LITERATURE = "witnessed-for-paper-protocol; general claim cites [saberi-lin-stoorvogel]"
@@ -108,25 +104,6 @@ C_NONMINPHASE, C_MINPHASE = ((-1.0, 1.0),), ((1.0, 1.0),)
 def _constants():
     return {"identity_rhos": list(IDENTITY_RHOS), "identity_factor": IDENTITY_FACTOR,
             "witness_eigenvalues": list(WITNESS_EIGENVALUES), "gain_seed": GAIN_SEED}
-
-
-def _nec_claim(claim_id):
-    """``guarded`` (numerical exceptions -> inconclusive), and beyond it any other exception
-    as an inconclusive ``internal error`` Result: no exception escapes a nec.* claim."""
-    def wrap(check):
-        inner = guarded(claim_id)(check)
-
-        @functools.wraps(check)
-        def run(ws):
-            try:
-                return inner(ws)
-            except Exception as exc:  # noqa: BLE001 -- reported, never raised
-                return Result(claims.REGISTRY[claim_id], Verdict.INCONCLUSIVE,
-                              Rigor.NUMERICAL, f"internal error: {type(exc).__name__}: {exc}",
-                              details={"internal_error": True,
-                                       "traceback": traceback.format_exc()})
-        return run
-    return wrap
 
 
 def _names(items):
@@ -441,7 +418,6 @@ def _left_identity(loop, q, lam, protocol, rho, label):
               "uncontrollable mode lambda with Re(lambda) >= 0 (q'A = lambda q', q'B = 0) "
               "makes q'(x_i - x_j) evolve as e^{lambda t}."
               f" Basis: {GENERAL}.")
-@_nec_claim("nec.stabilizable")
 def nec_stabilizable(ws):
     own_cond = conditions.stabilizable(ws.model.A, ws.model.B, ws.tol)
     graphs, graph_note = tree_graphs(ws, IDENTITY_MAX_NODES)
@@ -599,7 +575,6 @@ def _q_admissibility(model, rho, delta, tol):
               "x-bar(0) = e_k (x) v and zero protocol states gives zeta = 0 and x-bar = "
               "e^{lambda t} x-bar(0)."
               f" Basis: {GENERAL}.")
-@_nec_claim("nec.detectable")
 def nec_detectable(ws):
     own_cond = conditions.detectable(ws.model.A, ws.model.C, ws.tol)
     graphs, graph_note = tree_graphs(ws, IDENTITY_MAX_NODES)

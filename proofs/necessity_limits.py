@@ -12,9 +12,9 @@ from proofs.necessity import (BUILT_IN, C_MINPHASE, C_NONMINPHASE, DI_A, DI_B, E
                               H2_RHOS, IDENTITY_MAX_NODES, IDENTITY_RHOS, LARGE_EPSILONS,
                               LITERATURE, MINPHASE_RHOS, NOSPAN_GRAPHS, PLATEAU_RATIO,
                               SMALL_EPSILONS, TWO_COMPONENTS, UNSTABLE_SHIFT, _constants,
-                              _first_tree_graph, _lam_text, _names, _nec_claim, _q_admissibility,
+                              _first_tree_graph, _lam_text, _names, _q_admissibility,
                               _residual_tol, _result, witness_info)
-from verify import claims, conditions, norms, protocols, riccati, riccati_mp
+from verify import claims, conditions, exact_spectrum, norms, protocols, riccati, riccati_mp
 from verify.claims import Case, Rigor, Verdict
 from verify.errors import SolverError, VerifyError
 from verify.graph import Graph, builtin_graph
@@ -157,7 +157,6 @@ def _witness_agent(ws):
               "A a = lambda a (Re lambda >= 0), (v (x) a, 0) is an eigenvector of Protocol 1's "
               "sync-error loop with eigenvalue lambda: the components never converge."
               f" Basis: {GENERAL}.")
-@_nec_claim("nec.spanning_tree")
 def nec_spanning_tree(ws):
     model, P, mode, notes = _witness_agent(ws)
     own_graphs = [g for g in ws.graphs if not g.has_spanning_tree()]
@@ -240,6 +239,50 @@ def shifted_witness(model, tol):
     return shifted, riccati.solve_P_checked(shifted, tol).X
 
 
+def exact_instability(A, graph, rho=CLOSED_LHP_RHO):
+    """The exact witness that Protocol 1's loop on ``graph`` with weights scaled by a small
+    eps is unstable, for A with an eigenvalue in the open right half plane (as stored).
+
+    The e-block I kron A - rho eps L-bar kron I of the block-triangular sync-error loop
+    (newsystem2, newsystem22; the same block in Protocol 2's newsystem3) has the eigenvalues
+    mu - rho eps lambda (mu in eig(A), lambda in eig(L-bar): a Kronecker sum). With mu the
+    root of A's exact characteristic polynomial whose real part is proved >= r > 0 (isolated
+    over Q) and |lambda| <= l = ||L-bar||_inf (exact, from the weights as stored), every
+    eps <= r / (2 rho l) leaves Re(mu - rho eps lambda) >= r / 2 > 0.
+
+    Returns
+    -------
+    dict or None
+        ``eps`` (a float <= the exact bound), ``real_part_lower`` r, ``lbar_inf_norm`` l, the
+        text; None when A has no eigenvalue proved in the open right half plane (or it is too
+        large for the exact test).
+    """
+    from fractions import Fraction
+
+    A = np.asarray(A, float)
+    if A.shape[0] > conditions.EXACT_SPECTRUM_MAX_ORDER:
+        return None
+    _, loc = exact_spectrum.eigenvalue_location(A)
+    if loc is None or loc.rhp == 0:
+        return None
+    r = max(root["real_enclosure"][0] for root in loc.roots if root["side"] == "rhp")
+    Lbar = _exact_reduced_laplacian(graph)
+    ell = max(sum(abs(Fraction(int(x.p), int(x.q))) for x in Lbar.row(i))
+              for i in range(Lbar.rows))
+    bound = Fraction(r) / (2 * Fraction(rho).limit_denominator(10**12) * ell) \
+        if ell else Fraction(1)
+    eps = float(bound)
+    if Fraction(eps) > bound:
+        eps = float(np.nextafter(eps, 0.0))
+    return {"eps": eps, "real_part_lower": r, "lbar_inf_norm": float(ell), "rho": rho,
+            "text": (f"exactly: A as stored has an eigenvalue mu with Re mu >= {r:.6g} "
+                     f"(isolated over Q), and |lambda| <= ||L-bar||_inf = {float(ell):.6g} for "
+                     f"every eigenvalue of {graph.name}'s L-bar, so the block I kron A - rho "
+                     f"eps L-bar kron I of the block-triangular loop (rho = {rho:g}) has an "
+                     f"eigenvalue with Re >= {r / 2:.6g} > 0 for eps <= {eps:.6g}: the loop on "
+                     f"{graph.name}*{eps:.6g} is unstable")}
+
+
 def certificate_shift(model, P):
     """A shift s > 0 for the small-epsilon certificates: the middle of the widest gap between
     0 and the rightmost real part of eig(A) among the real parts of eig(A) and eig(A - F)
@@ -252,6 +295,8 @@ def certificate_shift(model, P):
     reals = np.concatenate([np.linalg.eigvals(model.A).real,
                             np.linalg.eigvals(model.A - F).real])
     top = float(np.max(np.linalg.eigvals(model.A).real))
+    if not top > 0:
+        return None   # float64 does not see the eigenvalue in the right half plane
     points = np.unique(np.clip(np.concatenate([[0.0, top], reals]), 0.0, top))
     gaps = np.diff(points)
     k = int(np.argmax(gaps))
@@ -336,15 +381,18 @@ def _closed_lhp_agent(ws):
               "cannot be stable for every graph: scaling the weights by epsilon -> 0, "
               "Protocol 1's loop at rho = 1 is unstable."
               f" Basis: {GENERAL}.")
-@_nec_claim("nec.closed_lhp")
 def nec_closed_lhp(ws):
     model, P, gain, source, why, notes, own = _closed_lhp_agent(ws)
     graphs, graph_note = _first_tree_graph(ws)
+    exact = {g.name: exact_instability(model.A, g) for g in graphs}
     shift = certificate_shift(model, P)
-    small = [_epsilon_case(model, P, g, e, ws.tol, True, shift)
-             for g in graphs for e in SMALL_EPSILONS]
+    if shift is None:
+        notes.append("float64 does not see the eigenvalue in the open right half plane (every "
+                     "computed real part is <= 0): no float certificate of instability is tried")
+    small = ([_epsilon_case(model, P, g, e, ws.tol, True, shift)
+              for g in graphs for e in SMALL_EPSILONS] if shift is not None else [])
     large = [_epsilon_case(model, P, g, e, ws.tol, False) for g in graphs for e in LARGE_EPSILONS]
-    witnessed = _per_graph_witness(small)
+    witnessed = _exact_or_float_witness(graphs, exact, small)
     counts = {f"{c.extra['base_graph']}*{c.extra['epsilon']:g}": c.extra["unstable_count"]
               for c in small}
     stable_large = [c.graph for c in large if c.extra["status"] == "hurwitz"]
@@ -353,22 +401,52 @@ def nec_closed_lhp(ws):
             "some graphs, as the necessity needs" if stable_large else
             f"no large eps tried ({list(LARGE_EPSILONS)}) gives a certified Hurwitz loop "
             "(information only)")
+    floats = (f"in floating point, Protocol 1's loop on each graph scaled by eps is certified "
+              f"unstable for eps in {list(SMALL_EPSILONS)} (an eigenvalue with Re > "
+              f"{shift:.3g}: inertia of A_red - {shift:.3g} I; counts {counts})"
+              if shift is not None else "no float certificate (float64 does not see the "
+                                        "eigenvalue)")
+    proof = "; ".join(e["text"] for e in exact.values() if e)
     reason = (f"general argument by continuity of eigenvalues (any protocol of the form "
-              f"(protoco1)): with {model.name} (rightmost eigenvalue at Re = {rightmost:.6g}) "
-              f"and gain {gain}, Protocol 1's loop on each graph scaled by eps is "
-              f"certified unstable for eps in {list(SMALL_EPSILONS)} (an eigenvalue with "
-              f"Re > {shift:.3g}: inertia of A_red - {shift:.3g} I; counts {counts}); {tail}")
+              f"(protoco1)): with {model.name} (computed rightmost real part {rightmost:.6g}) "
+              f"and gain {gain}: " + (proof + "; " if proof else "") + f"{floats}; {tail}")
     witness = witness_info(source, [model], graphs, why, graph_note)
-    return _result("nec.closed_lhp", witnessed, Rigor.NUMERICAL, reason, GENERAL, ws,
-                   "inertia of a checked Lyapunov solution (verify.lyapunov)",
-                   f"{len(graphs)} graph(s) x ({len(SMALL_EPSILONS)} small + "
-                   f"{len(LARGE_EPSILONS)} large epsilons)",
+    symbolic = all(exact.values()) and bool(exact)
+    return _result("nec.closed_lhp", witnessed, Rigor.SYMBOLIC if symbolic else Rigor.NUMERICAL,
+                   reason, GENERAL, ws,
+                   "exactly: a root of A's characteristic polynomial isolated in the open "
+                   "right half plane and ||L-bar||_inf bound the e-block's eigenvalues; in "
+                   "floating point, the inertia of a checked Lyapunov solution "
+                   "(verify.lyapunov), as a cross-check",
+                   f"{len(graphs)} graph(s) x ({len(small)} small + {len(large)} large epsilon "
+                   "certificates, and the exact argument)",
                    details={"witness_model_data": model.to_dict(), "gain": gain,
                             "own_condition": own.to_dict(), "notes": notes,
+                            "exact_witness": exact,
                             "epsilon_cases": [c.to_dict() for c in small],
                             "large_epsilon_information": [c.to_dict() for c in large]},
                    tolerance={"shift": UNSTABLE_SHIFT, "rho": CLOSED_LHP_RHO,
                               "certificate_shift": shift}, witness=witness)
+
+
+def _exact_or_float_witness(graphs, exact, small):
+    """One case per graph: witnessed exactly (exact_instability), or else by a float
+    certificate of instability at some small eps (_per_graph_witness)."""
+    floats = {c.graph: c for c in _per_graph_witness(small)}
+    out = []
+    for g in graphs:
+        e = exact.get(g.name)
+        if e:
+            out.append(Case(g.name, CLOSED_LHP_RHO, None, None, None, Verdict.HOLDS, extra={
+                "eps": e["eps"], "exact": True, "reason": f"{g.name}: {e['text']}"}))
+        elif g.name in floats:
+            out.append(floats[g.name])
+        else:
+            out.append(Case(g.name, CLOSED_LHP_RHO, None, None, None, Verdict.INCONCLUSIVE,
+                            extra={"reason": f"{g.name}: no exact witness (A has no eigenvalue "
+                                             "proved in the open right half plane, or is too "
+                                             "large) and no float certificate"}))
+    return out
 
 
 # ------------------------------------------------------------------------ im E in im B
@@ -400,7 +478,6 @@ def _ratio(values):
     statement="With im E not in im B, H2 almost synchronization fails: for the paper's "
               "Protocol 1 the H2 norm of T_{w x-bar} does not go to 0 as rho grows."
               f" Basis: {LITERATURE}.")
-@_nec_claim("nec.imE_in_imB")
 def nec_imE_in_imB(ws):
     graphs, graph_note = _first_tree_graph(ws)
     graph = graphs[0]
@@ -510,7 +587,6 @@ def decided_admissibility_table(model, rhos, deltas, tol):
     statement="With (A, E, C, 0) not minimum phase, the paper's Protocol 2 cannot be built: "
               "(arespecial3) has no Q_rho > 0 for any delta at rho >= 1 (a zero at s = 1)."
               f" Basis: {LITERATURE}.")
-@_nec_claim("nec.min_phase_left_invertible")
 def nec_min_phase(ws):
     m = ws.model
     own = conditions.min_phase_left_invertible(m.A, m.E, m.C, ws.tol)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from verify import claims, conditions
-from verify.claims import Verdict
+from verify.claims import Rigor, Verdict
 from verify.graph import Graph, builtin_graph
 from verify.model import BUILTIN_MODEL_NAMES, builtin_model, load_model
 from verify.workspace import Selection, Workspace, default_cases, default_selection
@@ -333,7 +333,10 @@ def test_closed_lhp_witness_unstable_for_small_epsilon(default_results):
     res = default_results["nec.closed_lhp"]
     small = res.details["epsilon_cases"]
     assert small and all(c["status"] == "unstable" and c["unstable_count"] >= 1 for c in small)
-    assert all(c.verdict is Verdict.HOLDS and c.extra["unstable_at"] for c in res.cases)
+    # the exact argument witnesses it (symbolic); the float certificates agree beside it
+    assert all(c.verdict is Verdict.HOLDS and c.extra["exact"] and c.extra["eps"] > 0
+               for c in res.cases)
+    assert res.rigor is Rigor.SYMBOLIC
     assert any(c["status"] == "hurwitz" for c in res.details["large_epsilon_information"])
 
 

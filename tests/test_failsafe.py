@@ -151,3 +151,68 @@ def test_generated_inputs_never_raise(model, graph):
         return                            # refused with a clear message: fine
     results, code = run_all(m, [g])
     assert_no_internal_error(results, code)
+
+
+# ------------------------------------------------------------ exceptions are never limits
+
+
+@pytest.mark.parametrize("exc", [ValueError("attempt to get argmax of an empty sequence"),
+                                 np.linalg.LinAlgError("SVD did not converge"),
+                                 ZeroDivisionError("division by zero"),
+                                 ArithmeticError("inconsistent")],
+                         ids=["ValueError", "LinAlgError", "ZeroDivisionError",
+                              "ArithmeticError"])
+def test_a_planted_exception_inside_a_check_is_an_internal_error_exit_4(monkeypatch, capsys,
+                                                                         exc):
+    """A bug that raises inside a condition's check is an internal error (exit 4), whatever
+    its type: it used to read 'the check could not complete' (inconclusive, exit 3)."""
+    from verify import cli, conditions
+
+    def broken(*args, **kwargs):
+        raise exc
+    monkeypatch.setattr(conditions, "stabilizable", broken)
+    code = cli.main(["run", "--claims", "cond.stabilizable", "-q"])
+    out = capsys.readouterr().out
+    assert code == 4, out
+    assert f"internal error: {type(exc).__name__}" in out
+    assert "could not complete" not in out
+
+
+def test_a_named_limit_inside_a_check_is_inconclusive_exit_3(monkeypatch, capsys):
+    from verify import cli, conditions
+    from verify.errors import SolverError
+
+    def limit(*args, **kwargs):
+        raise SolverError("the ordered Schur form did not converge")
+    monkeypatch.setattr(conditions, "stabilizable", limit)
+    code = cli.main(["run", "--claims", "cond.stabilizable", "-q"])
+    out = capsys.readouterr().out
+    assert code == 3, out
+    assert "could not complete" in out and "internal error" not in out
+
+
+def test_an_eigenvalue_float64_misses_is_witnessed_exactly():
+    """nec.closed_lhp on a model whose eigenvalue at +1.1e-9 float64 computes at -1.4e-17 (it
+    ended in 'ValueError: attempt to get argmax of an empty sequence'): the exact argument
+    witnesses it, symbolic, and no float certificate is pretended."""
+    model = load_model(str(DATA / "eigenvalue_rhp_invisible.toml"))
+    assert np.linalg.eigvals(model.A).real.max() <= 0            # float64 does not see it
+    ws = Workspace(Selection(model, [builtin_graph("paper-N3")], default_cases([4.0], None)))
+    out = {r.claim.id: r for r in claims.run_claims(
+        claims.select(["cond.closed_lhp", "nec.closed_lhp"]), ws)}
+    assert out["cond.closed_lhp"].verdict is Verdict.NOT_APPLICABLE
+    nec = out["nec.closed_lhp"]
+    assert nec.verdict is Verdict.HOLDS and nec.rigor.value == "symbolic", nec.reason
+    w = nec.details["exact_witness"]["paper-N3"]
+    assert 0 < w["real_part_lower"] <= 1.1e-9 and w["eps"] <= w["real_part_lower"] / 6
+    assert nec.details["epsilon_cases"] == []
+
+
+def test_exact_instability_is_refused_for_a_stable_agent():
+    """Negative control: a Hurwitz A (or one with only axis eigenvalues) has no exact witness."""
+    from proofs.necessity_limits import exact_instability
+
+    g = builtin_graph("paper-N3")
+    assert exact_instability(np.array([[-1.0, 1.0], [0.0, -2.0]]), g) is None
+    assert exact_instability(builtin_model("paper").A, g) is None
+    assert exact_instability(np.array([[1e-12, 0.0], [0.0, -1.0]]), g)["eps"] > 0

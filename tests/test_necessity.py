@@ -125,7 +125,12 @@ def test_closed_lhp_one_certified_epsilon_witnesses_the_graph():
     result = run("nec.closed_lhp", workspace(model, [g]))
     assert result.verdict is Verdict.HOLDS, result.reason
     case, = result.cases
-    assert case.extra["unstable_at"] and len(case.extra["unstable_at"]) >= 2
+    assert case.extra["exact"]                       # witnessed exactly
+    # the float certificates beside it: the smaller eps certified unstable, 0.1 undecided
+    assert sum(c["status"] == "unstable" for c in result.details["epsilon_cases"]) >= 2
+    assert necl._per_graph_witness([necl.Case(**{k: v for k, v in c.items() if k in (
+        "graph", "rho", "delta", "lhs", "rhs")}, verdict=Verdict.HOLDS, extra=c)
+        for c in result.details["epsilon_cases"]])[0].extra["unstable_at"]
     # negative control: with no epsilon certified unstable the graph is not witnessed
     mine = [dict(c, status="undecided") for c in result.details["epsilon_cases"]]
     from verify.claims import Case as C
@@ -277,7 +282,8 @@ def test_an_unexpected_exception_is_an_internal_error_result(monkeypatch):
         raise KeyError("boom")
 
     monkeypatch.setattr(nec, "tree_graphs", broken)
-    result = claims.REGISTRY["nec.stabilizable"].check(workspace(builtin_model("paper")))
+    result, = claims.run_claims([claims.REGISTRY["nec.stabilizable"]],
+                                workspace(builtin_model("paper")), gate_hypotheses=False)
     assert result.verdict is Verdict.INCONCLUSIVE
     assert result.reason.startswith("internal error: KeyError")
     assert result.details["internal_error"] is True

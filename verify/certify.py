@@ -37,6 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from verify.errors import ProofLimit
+
 __all__ = ["Definiteness", "positive_definite", "negative_definite", "lambda_max_enclosure",
            "lambda_min_enclosure", "ball_matrix", "ball_kron", "mid_rad", "upper_float", "lower_float", "working_precision",
            "PRECISION", "BALL_LDL_MAX"]
@@ -72,8 +74,11 @@ def ball_matrix(M, rad=None):
     from flint import arb, arb_mat
 
     M = np.asarray(M, float)
-    if M.ndim != 2 or not np.isfinite(M).all():
-        raise ValueError("ball_matrix needs a finite 2-d array")
+    if M.ndim != 2:
+        raise ValueError("ball_matrix needs a 2-d array")
+    if not np.isfinite(M).all():
+        # a float step overflowed (or was handed inf/nan): no proof can start from it
+        raise ProofLimit("a matrix to be enclosed is not finite")
     if rad is None:
         return arb_mat(M.tolist())
     R = np.asarray(rad, float)

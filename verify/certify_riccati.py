@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from verify import certify
+from verify.errors import VerifyError
 
 __all__ = ["RiccatiEnclosure", "CertifiedSolution", "certified_P", "certified_Q", "enclose_care", "care_data_P_ball", "care_data_Q_ball"]
 
@@ -320,9 +321,11 @@ def certified_Q(model, rho, delta, Q0):
                       "A - delta^-2 Q C'C")
 
 
-#: What a failed proof may raise (from the float steps it is built on); anything else is a
-#: bug and propagates.
-PROOF_ERRORS = (ValueError, ArithmeticError, np.linalg.LinAlgError)
+#: What a failed proof may raise: a limit it names (ProofLimit, SolverError: VerifyError
+#: subclasses). The float and ball steps catch their own library's failures where they call
+#: them and say so; any other exception is a bug of the toolkit and propagates (an internal
+#: error of the claim, exit 4), never a silent "not proved".
+PROOF_ERRORS = (VerifyError,)
 
 
 SWITCHED_OFF = "certification switched off (VERIFY_CERTIFY=0)"

@@ -28,3 +28,9 @@ class UntrustworthyError(SolverError):
 
 class NotApplicableError(VerifyError):
     """A hypothesis of the computation fails (e.g. no admissible Q_rho at the given delta)."""
+
+
+class ProofLimit(VerifyError):
+    """A proof in ball arithmetic cannot be completed at this precision (a matrix not proved
+    invertible, eigenvalues not isolated, data that are not finite): not proved, never a
+    decision either way."""

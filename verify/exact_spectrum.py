@@ -42,7 +42,7 @@ import numpy as np
 
 __all__ = ["RootLocation", "ROOT_START_PREC", "ROOT_MAX_PREC", "TEXT_LIMIT", "to_fraction",
            "rational_matrix", "charpoly", "root_location", "eigenvalue_location",
-           "sturm_count", "constants"]
+           "sturm_count", "constants", "roots_text", "complex_text"]
 
 #: Working precision (bits) of the first root isolation; doubled until every root off the
 #: axis has a ball whose real part excludes 0.
@@ -73,7 +73,8 @@ class RootLocation:
         its own counts, and its text (or a summary when long).
     roots : tuple of dict
         Every distinct root: ``value`` ([re, im], the midpoint of its isolating ball),
-        ``multiplicity`` and ``side`` ("rhp", "axis" or "lhp").
+        ``multiplicity``, ``side`` ("rhp", "axis" or "lhp") and ``real_enclosure`` ([lo, hi]
+        floats bounding its real part, rounded outward; [0, 0] on the axis).
     prec : int
         The working precision (bits) at which the isolation separated every root.
     """
@@ -259,20 +260,36 @@ def _isolate(f, axis_exact, even):
             roots, rhp, lhp = [], 0, 0
             for b, _ in balls:
                 value = [float(b.real.mid()), float(b.imag.mid())]
+                real = _outward(b.real)
                 if b.real.contains(0):
                     side = "axis"
-                    value[0] = 0.0
+                    value[0], real = 0.0, [0.0, 0.0]
                 elif b.real > 0:
                     side, rhp = "rhp", rhp + 1
                 else:
                     side, lhp = "lhp", lhp + 1
-                roots.append((value, side))
+                roots.append((value, side, real))
             if even and rhp != lhp:
                 raise ArithmeticError(f"the even factor {_factor_text(f)} has {rhp} root(s) "
                                       f"with Re > 0 but {lhp} with Re < 0")
             return rhp, lhp, roots, prec
         prec *= 2
     return None
+
+
+def _outward(x):
+    """[lo, hi] floats with lo <= every point of the arb ball x <= hi."""
+    lo = float(x.lower().mid())
+    hi = float(x.upper().mid())
+    lo = float(np.nextafter(lo, -np.inf))
+    hi = float(np.nextafter(hi, np.inf))
+    from flint import arb
+
+    while not arb(lo) <= x:
+        lo = float(np.nextafter(lo - abs(lo) * 1e-15, -np.inf))
+    while not arb(hi) >= x:
+        hi = float(np.nextafter(hi + abs(hi) * 1e-15, np.inf))
+    return [lo, hi]
 
 
 def root_location(coeffs):
@@ -332,7 +349,8 @@ def root_location(coeffs):
         totals["lhp"] += e * lhp
         info.append({"factor": _factor_text(f), "degree": d, "multiplicity": int(e),
                      "even": even, "rhp": rhp, "axis": axis, "lhp": lhp})
-        roots.extend({"value": v, "multiplicity": int(e), "side": s} for v, s in balls)
+        roots.extend({"value": v, "multiplicity": int(e), "side": s, "real_enclosure": r}
+                     for v, s, r in balls)
     return RootLocation(totals["rhp"], totals["axis"], totals["lhp"], tuple(info),
                         tuple(roots), prec_used)
 
@@ -362,3 +380,21 @@ def eigenvalue_location(A):
         raise ValueError(f"expected a square matrix, got shape {A.shape}")
     poly, loc = _eigenvalue_location(A.shape, A.tobytes())
     return list(poly), loc
+
+
+def complex_text(z):
+    """A complex number for a reason: real when its imaginary part is exactly zero."""
+    z = complex(z)
+    return f"{z.real:.6g}" if z.imag == 0 else f"{z:.6g}"
+
+
+def roots_text(loc, side, limit=20):
+    """The distinct roots of one side of a RootLocation for a reason, with multiplicities,
+    at most ``limit`` of them."""
+    parts = []
+    for r in loc.roots:
+        if r["side"] == side:
+            mult = f" (multiplicity {r['multiplicity']})" if r["multiplicity"] > 1 else ""
+            parts.append(f"{complex_text(complex(*r['value']))}{mult}")
+    more = f", ... ({len(parts) - limit} more)" if len(parts) > limit else ""
+    return ", ".join(parts[:limit]) + more
