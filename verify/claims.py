@@ -360,6 +360,25 @@ def statement_result(claim_, done, statement_ids, applies=None):
                   details={"uses": listing})
 
 
+def _exact_hypotheses(result, done):
+    """A symbolic or certified verdict rests only on hypotheses decided exactly: where a
+    ``cond.*`` it rests on (transitively) was decided in floating point, the verdict is
+    numerical and says which hypothesis keeps it so."""
+    if result.rigor is Rigor.NUMERICAL or result.claim.id.startswith("cond."):
+        return result
+    weak = [cid for cid in hypotheses_of(result.claim.id)
+            if cid in done and done[cid].rigor is Rigor.NUMERICAL]
+    if weak:
+        was = result.rigor.value
+        result.rigor = Rigor.NUMERICAL
+        names = ", ".join(weak)
+        result.details.setdefault("certification", {})["withdrawn"] = (
+            f"{was} on its own, but it rests on {names}, decided in floating point only")
+        result.reason += f" ({was} on its own; numerical because {names} is decided in " \
+                         "floating point only)"
+    return result
+
+
 def run_claims(claims, workspace, on_result=None, gate_hypotheses=True):
     """Run claims in order (uses first). No exception escapes: a VerifyError becomes
     inconclusive, any other exception inconclusive with ``internal error: ...`` (exit 4).
@@ -376,7 +395,7 @@ def run_claims(claims, workspace, on_result=None, gate_hypotheses=True):
         if failing is not None:
             result = _not_applicable_result(c, *failing)
         else:
-            result = _gate(_checked(c, workspace), done)
+            result = _exact_hypotheses(_gate(_checked(c, workspace), done), done)
         done[c.id] = result
         if on_result:
             on_result(result)

@@ -38,13 +38,16 @@ References
    systems", Automatica 18 (1982) 415-430 (the orthogonal reduction of the system pencil).
 """
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from verify import exact_spectrum
-from verify.conditions_exact import (EXACT_MAX_MINORS, EXACT_MAX_ORDER, _exact_matrix,
-                                     _exact_uncontrollable_poly, _exact_zero_poly, hurwitz_exact)
+from verify.conditions_exact import (EXACT_IMAGE_MAX_ROWS, EXACT_MAX_MINORS, EXACT_MAX_ORDER,
+                                     _exact_matrix, _exact_uncontrollable_poly,
+                                     _exact_zero_poly, exact_closed_lhp, exact_image_decision,
+                                     exact_min_phase, exact_pbh, hurwitz_exact)
 from verify.conditions_zeros import (INFINITE_EIG_FACTOR, NORMAL_RANK_SAMPLES, NORMAL_RANK_SEED,
                                      invariant_zeros)
 from verify.tolerances import DEFAULT, EPS
@@ -52,7 +55,7 @@ from verify.tolerances import DEFAULT, EPS
 __all__ = ["Condition", "closed_lhp", "spanning_tree", "stabilizable", "detectable",
            "min_phase_left_invertible", "im_E_in_im_B", "invariant_zeros", "hurwitz_exact",
            "RANK_FACTOR", "RESIDUAL_FACTOR", "INFINITE_EIG_FACTOR", "NORMAL_RANK_SAMPLES",
-           "NORMAL_RANK_SEED", "EXACT_MAX_ORDER", "EXACT_MAX_MINORS", "EXACT_SPECTRUM_MAX_ORDER",
+           "NORMAL_RANK_SEED", "EXACT_MAX_ORDER", "EXACT_MAX_MINORS", "EXACT_IMAGE_MAX_ROWS", "EXACT_SPECTRUM_MAX_ORDER",
            "constants"]
 
 # Re-exported from verify.conditions_exact: proofs.necessity and proofs.necessity_limits
@@ -81,6 +84,7 @@ def constants():
             "infinite_eig_factor": INFINITE_EIG_FACTOR,
             "normal_rank_samples": NORMAL_RANK_SAMPLES, "normal_rank_seed": NORMAL_RANK_SEED,
             "exact_max_order": EXACT_MAX_ORDER, "exact_max_minors": EXACT_MAX_MINORS,
+            "exact_image_max_rows": EXACT_IMAGE_MAX_ROWS,
             "exact_spectrum_max_order": EXACT_SPECTRUM_MAX_ORDER,
             **exact_spectrum.constants(), "list_limit": LIST_LIMIT}
 
@@ -175,7 +179,7 @@ def _unit_columns(G, size):
 # ----------------------------------------------------------------------- (b) closed LHP
 
 
-def closed_lhp(A, tol=DEFAULT):
+def _closed_lhp_float(A, tol=DEFAULT):
     """(b): every eigenvalue of A has Re <= 0, decided on both sides of the axis.
 
     An eigenvalue of multiplicity k of a matrix perturbed by eps ||A|| moves by up to
@@ -250,17 +254,7 @@ def closed_lhp(A, tol=DEFAULT):
 
 
 def _roots_text(loc, side):
-    """The distinct roots of one side of a RootLocation for a reason, with multiplicities."""
-    parts = []
-    for r in loc.roots:
-        if r["side"] == side:
-            z = complex(*r["value"])
-            mult = (f" (multiplicity {r['multiplicity']})" if r["multiplicity"] > 1
-                    else "")
-            parts.append(f"{_fmt(z)}{mult}")
-    cut = parts[:LIST_LIMIT]
-    more = f", ... ({len(parts) - LIST_LIMIT} more)" if len(parts) > LIST_LIMIT else ""
-    return ", ".join(cut) + more
+    return exact_spectrum.roots_text(loc, side, LIST_LIMIT)
 
 
 # ------------------------------------------------------------------ (c)/(d) spanning tree
@@ -446,7 +440,7 @@ def _pbh_exact(A, G, side, doubtful, words, rtol, band, name, letters, data):
                      letters, data)
 
 
-def stabilizable(A, B, tol=DEFAULT):
+def _stabilizable_float(A, B, tol=DEFAULT):
     """(a) of both theorems: (A, B) is stabilizable (PBH test).
 
     rank [A - lambda I, B] = n for every eigenvalue lambda of A with Re(lambda) >= -band,
@@ -478,7 +472,7 @@ def stabilizable(A, B, tol=DEFAULT):
     return _pbh(A, B, "left", tol, "stabilizable", {"thm1": "(a)", "thm2": "(a)"})
 
 
-def detectable(A, C, tol=DEFAULT):
+def _detectable_float(A, C, tol=DEFAULT):
     """(a) of Theorem 2 (not a hypothesis of Theorem 1): (C, A) is detectable (PBH test).
 
     The dual of :func:`stabilizable`: rank [A - lambda I; C] = n for every eigenvalue with
@@ -513,7 +507,7 @@ def _zero_band(scale, size, count):
     return scale * (RANK_FACTOR * size * EPS) ** (1.0 / max(count, 1))
 
 
-def min_phase_left_invertible(A, E, C, tol=DEFAULT):
+def _min_phase_left_invertible_float(A, E, C, tol=DEFAULT):
     """(c) of Theorem 2 (not a hypothesis of Theorem 1): (A, E, C, 0) is minimum phase and
     left invertible.
 
@@ -661,7 +655,7 @@ def _decide_zeros(A, E, C, zeros, band, letters, data):
 # ----------------------------------------------------------------------- (d)/(e) im E in im B
 
 
-def im_E_in_im_B(B, E, tol=DEFAULT):
+def _im_E_in_im_B_float(B, E, tol=DEFAULT):
     """(d) of Theorem 1, (e) of Theorem 2: im E is contained in im B.
 
     X = B^+ E is the minimum-norm solution of B X = E when im E is in im B. The decision
@@ -711,3 +705,101 @@ def im_E_in_im_B(B, E, tol=DEFAULT):
                      f"(relative residual column norms "
                      f"{', '.join(f'{columns[k - 1]:.3g}' for k in bad)}; norm of the part "
                      f"outside {np.linalg.norm(outside):.3g})", letters, data)
+
+
+# ------------------------------------------------------- decided on the stored values
+# Every condition is decided exactly on the data as stored where the size allows (the float
+# entries are exact binary rationals): the float64 test runs too, and where the two differ
+# the reason says both and the exact answer decides (rigor symbolic). Above the exact size
+# limits the float64 test decides alone (rigor numerical; None inside its rounding band).
+
+
+def _decided_exactly(cond, exact, hint=""):
+    """``cond`` (the float64 test, with its own exact fallback inside the band) as the exact
+    test ``exact`` = (holds, reason, data) decides it; unchanged when ``exact`` is None."""
+    if exact is None:
+        return cond
+    holds, text, extra = exact
+    data = {**cond.data, **extra, "rigor": "symbolic",
+            "float64": {"holds": cond.holds, "reason": cond.reason,
+                        "rigor": cond.data.get("rigor", "numerical")}}
+    if cond.data.get("rigor") == "symbolic" and cond.holds == holds:
+        return Condition(cond.name, holds, cond.reason, cond.letters, data)
+    if cond.holds is None or cond.holds == holds:
+        reason = f"{text} (float64: {cond.reason})"
+    else:
+        said = "holds" if cond.holds else "fails"
+        reason = (f"{text}; float64 alone says it {said} ({cond.reason}); the exact answer on "
+                  f"the stored values decides{hint}")
+    return Condition(cond.name, holds, reason, cond.letters, data)
+
+
+def _array_key(*arrays):
+    return tuple((a.shape, a.tobytes()) for a in
+                 (np.ascontiguousarray(np.asarray(x, float)) for x in arrays))
+
+
+@functools.lru_cache(maxsize=256)
+def _cached(name, key, tol):
+    arrays = [np.frombuffer(data, float).reshape(shape) for shape, data in key]
+    return _DECIDERS[name](*arrays, tol)
+
+
+def closed_lhp(A, tol=DEFAULT):
+    """(b): every eigenvalue of A has Re <= 0, decided exactly on the stored A for
+    n <= ``EXACT_SPECTRUM_MAX_ORDER`` (float64 beside it, :func:`_closed_lhp_float`)."""
+    return _cached("closed_lhp", _array_key(A), tol)
+
+
+def stabilizable(A, B, tol=DEFAULT):
+    """(a): (A, B) stabilizable, decided exactly on the stored data for n + m <=
+    ``EXACT_MAX_ORDER`` (the PBH test in float64 beside it, :func:`_stabilizable_float`).
+
+    Returns
+    -------
+    Condition
+        A failing reason names the uncontrollable mode (lambda and the left eigenvector q).
+    """
+    return _cached("stabilizable", _array_key(A, B), tol)
+
+
+def detectable(A, C, tol=DEFAULT):
+    """(a) of Theorem 2: (C, A) detectable, decided exactly for n + p <= ``EXACT_MAX_ORDER``
+    (:func:`_detectable_float` beside it)."""
+    return _cached("detectable", _array_key(A, C), tol)
+
+
+def min_phase_left_invertible(A, E, C, tol=DEFAULT):
+    """(c) of Theorem 2: (A, E, C, 0) minimum phase and left invertible, decided exactly on
+    the zero polynomial within ``EXACT_MAX_ORDER`` and ``EXACT_MAX_MINORS``
+    (:func:`_min_phase_left_invertible_float` beside it)."""
+    return _cached("min_phase_left_invertible", _array_key(A, E, C), tol)
+
+
+def im_E_in_im_B(B, E, tol=DEFAULT):
+    """(d)/(e): im E in im B, decided exactly (ranks over Q) for at most
+    ``EXACT_IMAGE_MAX_ROWS`` rows (:func:`_im_E_in_im_B_float` beside it); ``data["X"]`` is
+    B^+ E in float64."""
+    return _cached("im_E_in_im_B", _array_key(B, E), tol)
+
+
+_GIVE_EXACTLY = ("; if that is rounding, give the data exactly (entries exact in binary "
+                 "floating point)")
+
+_DECIDERS = {
+    "closed_lhp": lambda A, tol: _decided_exactly(
+        _closed_lhp_float(A, tol), exact_closed_lhp(A, EXACT_SPECTRUM_MAX_ORDER), _GIVE_EXACTLY),
+    "stabilizable": lambda A, B, tol: _decided_exactly(
+        _stabilizable_float(A, B, tol), exact_pbh(A, B, "left", _PBH_WORDS["left"]),
+        _GIVE_EXACTLY),
+    "detectable": lambda A, C, tol: _decided_exactly(
+        _detectable_float(A, C, tol), exact_pbh(A, C, "right", _PBH_WORDS["right"]),
+        _GIVE_EXACTLY),
+    "min_phase_left_invertible": lambda A, E, C, tol: _decided_exactly(
+        _min_phase_left_invertible_float(A, E, C, tol), exact_min_phase(A, E, C),
+        _GIVE_EXACTLY),
+    "im_E_in_im_B": lambda B, E, tol: _decided_exactly(
+        _im_E_in_im_B_float(B, E, tol), exact_image_decision(B, E),
+        "; if that is rounding, give E exactly (entries exact in binary floating point, "
+        "e.g. E = B X with X formed exactly)"),
+}

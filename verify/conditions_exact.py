@@ -156,3 +156,156 @@ def _exact_zero_poly(A, E, C):
     if g.is_zero:
         return []
     return _fractions(g)
+
+
+#: The exact test of im E in im B (ranks over Q) only for at most this many rows.
+EXACT_IMAGE_MAX_ROWS = 200
+
+
+def exact_image(B, E):
+    """Whether im E lies in im B for the data as stored, exactly: rank [B, E] = rank B over Q
+    (python-flint), and the size of the part of E outside im B (the orthogonal residual
+    E - V (V'V)^-1 V'E, V a basis of im B, exact, its Frobenius norm rounded to a float).
+
+    Returns
+    -------
+    dict or None
+        ``inside`` (bool), ``rank_B``, ``rank_BE``, ``outside_norm`` (float, relative to
+        ||E||_F when E != 0), ``outside_norm_absolute``; None when B has more than
+        ``EXACT_IMAGE_MAX_ROWS`` rows.
+    """
+    from flint import fmpq, fmpq_mat
+
+    B, E = np.atleast_2d(np.asarray(B, float)), np.atleast_2d(np.asarray(E, float))
+    n = B.shape[0]
+    if n > EXACT_IMAGE_MAX_ROWS:
+        return None
+    Bq = exact_spectrum.rational_matrix(B)
+    BEq = exact_spectrum.rational_matrix(np.hstack([B, E]))
+    rank_B, rank_BE = Bq.rank(), BEq.rank()
+    Eq = exact_spectrum.rational_matrix(E)
+    if rank_B == 0:
+        R = Eq
+    else:
+        echelon, r = Bq.transpose().rref()       # the first r rows span im B (as rows)
+        V = fmpq_mat([[echelon[k, i] for k in range(r)] for i in range(n)])   # n x r
+        Vt = V.transpose()
+        R = Eq - V * (Vt * V).solve(Vt * Eq)
+    outside = _sqrt_float(sum((x * x for x in R.entries()), fmpq(0)))
+    e_norm = float(np.linalg.norm(E))
+    return {"inside": rank_BE == rank_B, "rank_B": int(rank_B), "rank_BE": int(rank_BE),
+            "outside_norm_absolute": outside,
+            "outside_norm": outside / e_norm if e_norm else 0.0}
+
+
+def _sqrt_float(q):
+    """sqrt of a nonnegative rational as a float (no overflow or underflow of the square)."""
+    from flint import arb, ctx
+
+    if q == 0:
+        return 0.0
+    with ctx.workprec(64):
+        return float((arb(q.p) / arb(q.q)).sqrt().mid())
+
+
+# ------------------------------------------------------------------ the exact decisions
+# Each returns (holds, reason, data) for the data as stored, or None when the system is too
+# large for the exact test (or, for a root location, beyond its precision). verify.conditions
+# lets them decide over the float64 tests and says both where the two differ.
+
+
+def exact_closed_lhp(A, max_order):
+    """(b) exactly: the roots of A's characteristic polynomial over Q, located."""
+    A = np.asarray(A, float)
+    if A.shape[0] > max_order:
+        return None
+    _, loc = exact_spectrum.eigenvalue_location(A)
+    if loc is None:
+        return None
+    data = {"n_rhp": loc.rhp, "n_axis": loc.axis, "n_lhp": loc.lhp, "exact": loc.to_dict()}
+    if loc.rhp:
+        return (False, f"exactly, A as stored has {loc.rhp} eigenvalue(s) in the open right "
+                       f"half plane ({exact_spectrum.roots_text(loc, 'rhp')})", data)
+    axis = f" ({exact_spectrum.roots_text(loc, 'axis')})" if loc.axis else ""
+    return (True, f"exactly, no eigenvalue of A as stored lies in the open right half plane: "
+                  f"{loc.axis} on the imaginary axis{axis}, {loc.lhp} in the open left half "
+                  "plane", data)
+
+
+def exact_pbh(A, G, side, words):
+    """Stabilizable (side "left", G = B) or detectable (side "right", G = C) exactly: the
+    characteristic polynomial of the uncontrollable (unobservable) part over Q, located."""
+    A, G = np.asarray(A, float), np.asarray(G, float)
+    n = A.shape[0]
+    cols = G.shape[1 if side == "left" else 0]
+    if n + cols > EXACT_MAX_ORDER:
+        return None
+    poly = (_exact_uncontrollable_poly(A, G) if side == "left"
+            else _exact_uncontrollable_poly(A.T, G.T))
+    data = {"exact_lost_poly": [str(c) for c in poly]}
+    degree = len(poly) - 1
+    if degree == 0:
+        return (True, f"exactly, {words['pair']} is {words['kept']} for the data as stored (no "
+                      f"{words['mode']} part)", data)
+    loc = exact_spectrum.root_location(poly)
+    if loc is None:
+        return None
+    if loc.hurwitz != hurwitz_exact(poly):  # two exact methods; cannot disagree
+        raise ArithmeticError(f"root location and Routh array disagree on the {words['mode']} "
+                              "part")
+    data.update({"n_rhp": loc.rhp, "n_axis": loc.axis, "n_lhp": loc.lhp,
+                 "exact": loc.to_dict()})
+    if loc.hurwitz:
+        return (True, f"exactly, the {degree} {words['mode']} mode(s) of the data as stored all "
+                      f"lie in the open left half plane ({exact_spectrum.roots_text(loc, 'lhp')})",
+                data)
+    listed = "; ".join(f"{k}: {exact_spectrum.roots_text(loc, key)}" for k, key in
+                       (("Re > 0", "rhp"), ("on the axis", "axis")) if loc.on_side(key))
+    return (False, f"exactly, the {words['mode']} part of the data as stored (degree {degree}) "
+                   f"has {loc.rhp} root(s) with Re > 0 and {loc.axis} on the imaginary axis "
+                   f"({listed})", data)
+
+
+def exact_min_phase(A, E, C):
+    """(c) of Theorem 2 exactly: the invariant zero polynomial over Q and its roots."""
+    A, E, C = (np.asarray(X, float) for X in (A, E, C))
+    poly = _exact_zero_poly(A, E, C)
+    if poly is None:
+        return None
+    data = {"exact_zero_poly": [str(c) for c in poly]}
+    if not poly:
+        return (False, "exactly, every maximal minor of the system matrix vanishes: (A, E, C, 0) "
+                       "is not left invertible for the data as stored", data)
+    loc = exact_spectrum.root_location(poly)
+    if loc is None:
+        return None
+    if loc.hurwitz != hurwitz_exact(poly):  # two exact methods; cannot disagree
+        raise ArithmeticError("root location and Routh array disagree on the zero polynomial")
+    data.update({"n_rhp": loc.rhp, "n_axis": loc.axis, "n_lhp": loc.lhp,
+                 "exact": loc.to_dict()})
+    if loc.degree == 0:
+        return (True, "exactly, (A, E, C, 0) as stored is left invertible with no finite "
+                      "invariant zeros", data)
+    if loc.hurwitz:
+        return (True, f"exactly, (A, E, C, 0) as stored is left invertible and all "
+                      f"{loc.degree} invariant zero(s) lie in the open left half plane "
+                      f"({exact_spectrum.roots_text(loc, 'lhp')})", data)
+    listed = "; ".join(f"{k}: {exact_spectrum.roots_text(loc, key)}" for k, key in
+                       (("Re > 0", "rhp"), ("on the axis", "axis")) if loc.on_side(key))
+    return (False, f"exactly, the zero polynomial of the data as stored has {loc.rhp} root(s) "
+                   f"with Re > 0 and {loc.axis} on the imaginary axis ({listed}): not minimum "
+                   "phase", data)
+
+
+def exact_image_decision(B, E):
+    """(d)/(e) exactly: rank [B, E] = rank B over Q (:func:`exact_image`)."""
+    out = exact_image(B, E)
+    if out is None:
+        return None
+    data = {"exact_image": out}
+    if out["inside"]:
+        return (True, f"exactly, rank [B, E] = rank B = {out['rank_B']} over Q: E = B X for the "
+                      "data as stored", data)
+    return (False, f"E is outside im B by {out['outside_norm']:.1e} (relative to ||E||) on the "
+                   f"stored values: rank [B, E] = {out['rank_BE']} > rank B = {out['rank_B']} "
+                   "over Q", data)
