@@ -14,7 +14,8 @@ import numpy as np
 
 from proofs.cases import (NETWORK_SIZE_MAX_N, SEARCH_RHO, argument_from, certify_result, grid,
                           hypotheses, mark_proof, not_applicable_case, result)
-from verify import certify, certify_loops, certify_lyapunov, claims, conditions, norms
+from verify import (certify, certify_gain, certify_loops, certify_lyapunov, claims, conditions,
+                    norms)
 from verify.claims import Case, Rigor, Verdict
 from verify.errors import NotApplicableError, VerifyError
 from verify.lyapunov import hurwitz_certificate
@@ -24,7 +25,6 @@ SYNC_USES = ("cond.stabilizable", "cond.closed_lhp", "cond.spanning_tree", "are.
              "lemma1.spectrum")
 # rho below 1 for the range claim (the Remark: "we can choose rho arbitrarily")
 LOW_RHO = tuple(float(x) for x in np.logspace(-3, 0, 13))
-BOUNDARY_REL_PRECISION = 1e-6
 
 # the shared helpers (proofs.cases), under the names this module has always used
 _hypotheses, _grid, _not_applicable, _result = hypotheses, grid, not_applicable_case, result
@@ -143,23 +143,54 @@ def thm1_sync(ws):
 SYNC_ARGUMENT = ("thm1.hurwitz_A_rhoBBP", "thm1.hurwitz_T2")
 
 
-def _gain_boundary(A, B, P, tol, lo=1e-6, hi=1.0):
-    """rho* = the smallest rho with A - rho BB'P Hurwitz, by bisection on certificates, or
-    None when it is Hurwitz already at ``lo``. Returns (rho*, cert just below, cert above)."""
+def _float_gain_boundary(A, B, P, tol):
+    """rho* in floating point: the largest candidate crossing in (0, 1] (the Kronecker-sum
+    pencil, verify.certify_gain.float_crossings) below which A - rho BB'P is not certified
+    Hurwitz, or 0 when it is certified Hurwitz below the smallest candidate and no candidate
+    has an unstable side. Returns (rho* or None when undecided, the rho checked with their
+    statuses)."""
     def status(rho):
         return hurwitz_certificate(A - rho * B @ B.T @ P, tol).status
 
-    if status(lo) == "hurwitz":
-        return None, None, None
-    if status(hi) != "hurwitz":
-        return hi, None, None
-    while hi / lo - 1 > BOUNDARY_REL_PRECISION:
-        mid = np.sqrt(lo * hi)
-        if status(mid) == "hurwitz":
-            hi = mid
-        else:
-            lo = mid
-    return hi, lo, hi
+    edges = sorted({c for c in certify_gain.float_crossings(A, B, P) if c <= 1.0})
+    checked = {}
+    for c in reversed(edges):
+        below = c * (1 - FLOAT_SIDE)
+        checked[below] = status(below)
+        if checked[below] != "hurwitz":
+            return c, checked
+    low = (edges[0] if edges else 1.0) * FLOAT_SIDE
+    checked[low] = status(low)
+    return (0.0 if checked[low] == "hurwitz" else None), checked
+
+
+#: The float check of a candidate crossing c looks just below it, at c (1 - FLOAT_SIDE).
+FLOAT_SIDE = 1e-4
+
+
+def _gain_proof(ws, model):
+    """verify.certify_gain.prove_gain_boundary on the enclosed P (a GainBoundary), or None
+    when P is not proved (or the proofs are switched off)."""
+    pc = ws.P_certified()
+    if not pc.proved:
+        return None
+    return ws.memo(("thm1.gain_boundary",), lambda: certify_gain.prove_gain_boundary(
+        model.A, model.B, pc.X))
+
+
+def _rho_range_witness_case(gain):
+    """The graph-free case of the proved witness: A - rho BB'P not Hurwitz at rho, hence the
+    block-triangular sync-error loop of every graph is not Hurwitz there."""
+    w = gain.witness_delta
+    neg = [-w["enclosure"][1], -w["enclosure"][0]]
+    case = Case("every graph", gain.witness_rho, None, neg[0], 0.0, Verdict.VIOLATED, extra={
+                    "matrix": "A - rho BB'P (a diagonal block of every graph's loop)",
+                    "lhs_is": f"-Delta_{w['k']}(rho), > 0 where A - rho BB'P is not Hurwitz",
+                    "reason": f"A - rho BB'P is not Hurwitz at rho = {gain.witness_rho:.6g}: its "
+                              f"Hurwitz determinant Delta_{w['k']} is in "
+                              f"[{w['enclosure'][0]:.4g}, {w['enclosure'][1]:.4g}] < 0 (proved), "
+                              "so no graph's loop synchronizes there"})
+    return mark_proof(case, True, gain.reason, neg, [0.0, 0.0])
 
 
 @claims.claim(
@@ -168,45 +199,105 @@ def _gain_boundary(A, B, P, tol, lo=1e-6, hi=1.0):
         "not a step of Theorem 1's proof, so outside the theorem's verdict",
     statement="Without disturbance, Protocol 1 synchronizes for every rho > 0 (the Remark), "
               "beyond Theorem 1's rho >= 1.",
-    uses=("thm1.sync",))
+    uses=("thm1.sync", "thm1.hurwitz_A_rhoBBP", "cond.closed_lhp"))
 def thm1_rho_range(ws):
     """The set of rho > 0 with synchronization: graph-free, A - rho BB'P must be Hurwitz
     (I kron A - rho L-bar kron I is, for every rho > 0, by the graph-free argument), which the
-    LQ gain margin guarantees for rho > 1/2 only; below that it is model-dependent."""
+    LQ gain margin guarantees for rho > 1/2 only; below that it is model-dependent. Decided
+    at rho*, not on a grid: the proof (verify.certify_gain) on (0, 1], thm1.hurwitz_A_rhoBBP
+    for rho >= 1; the grid's float certificates are a cross-check."""
     model = ws.model.with_full_state()
     P = ws.P().X
-    rho_star, below, above = _gain_boundary(model.A, model.B, P, ws.tol)
+    rho_float, checked = _float_gain_boundary(model.A, model.B, P, ws.tol)
+    gain = _gain_proof(ws, model)
+    rho_star = _rho_star_value(gain, rho_float)
+    near = (rho_star * (1 - 1e-3), rho_star * (1 + 1e-3)) if rho_star else ()
+    rhos = sorted(set(LOW_RHO + tuple(_grid(ws)) + near))
     cases = []
     for graph in ws.graphs:
         failing = _hypotheses(ws, graph)
-        for rho in LOW_RHO + tuple(_grid(ws)):
+        for rho in rhos:
             if failing:
                 cases.append(_not_applicable(graph, rho, failing))
                 continue
             cert = ws.certificate("full", graph, rho)
             cases.append(_certificate_case(graph.name, rho, cert, "the sync-error loop",
                                            _sync_matrix(ws, graph, rho)))
-    details = {"rho_star": rho_star, "graph_free": graph_free_argument(model.A),
+    details = {"rho_star": rho_star, "rho_star_float": rho_float,
+               "float_checks": {f"{k:.6g}": v for k, v in checked.items()},
+               "gain_proof": gain.summary() if gain is not None else None,
+               "graph_free": graph_free_argument(model.A),
                "lq_gain_margin": "A - rho BB'P is Hurwitz for every rho > 1/2 "
                                  "((A - rho BB'P)'P + P(A - rho BB'P) = -I - (2 rho - 1) PBB'P)"}
-    if rho_star is not None:
+    if rho_star:
+        enclosure = (f" (proved in [{gain.rho_star[0]:.10g}, {gain.rho_star[1]:.10g}])"
+                     if gain is not None and gain.decided else "")
         details["corrected_statement"] = (
             f"without disturbance Protocol 1 synchronizes exactly for rho > rho* = "
-            f"{rho_star:.6g} (the smallest rho with A - rho BB'P Hurwitz; rho* <= 1/2 always)")
+            f"{rho_star:.6g}{enclosure} (the smallest rho with A - rho BB'P Hurwitz for every "
+            "larger rho; rho* <= 1/2 always)")
         details["closed_form_guess"] = _closed_form(rho_star)
+    applicable = any(not _hypotheses(ws, g) for g in ws.graphs)
+    if applicable and gain is not None and gain.decided and gain.witness_rho is not None:
+        cases.append(_rho_range_witness_case(gain))
     result = _result(
         ws, "thm1.rho_range", cases, Rigor.NUMERICAL,
-        method="checked Lyapunov certificates on a rho grid from 1e-3 to the selection's "
-               "largest rho; bisection of the boundary of A - rho BB'P Hurwitz",
-        coverage=f"{len(ws.graphs)} graph(s) x {len(LOW_RHO) + len(_grid(ws))} rho values",
+        method="rho* proved: the Routh-Hurwitz determinants of det(sI - A + rho BB'P) as "
+               "polynomials in rho with ball coefficients on (0, 1] (verify.certify_gain), "
+               "thm1.hurwitz_A_rhoBBP for rho >= 1; in floating point, the crossings of the "
+               "Kronecker-sum pencil and checked Lyapunov certificates on a rho grid from "
+               "1e-3 (a cross-check)",
+        coverage=f"every rho > 0 by the proof where it decides; {len(ws.graphs)} graph(s) x "
+                 f"{len(rhos)} rho values by float certificates",
         holds_reason="every rho of the grid synchronizes", margin_kind="absolute",
         details=details)
-    if result.verdict is Verdict.VIOLATED:
-        bad = [c for c in cases if c.verdict is Verdict.VIOLATED]
-        if all(c.rho < 1 for c in bad):
-            result.reason = (f"the Remark fails: rho = {max(c.rho for c in bad):.3g} < 1 does "
-                             f"not synchronize ({len(bad)} case(s)); Theorem 1's rho >= 1 "
-                             f"holds. {details.get('corrected_statement', '')}")
+    return _decide_rho_range(ws, result, gain, applicable, rho_float)
+
+
+def _rho_star_value(gain, rho_float):
+    """rho* for the reasons: the upper end of the proved enclosure, else the float value."""
+    if gain is not None and gain.decided:
+        return gain.rho_star[1]
+    return rho_float
+
+
+def _decide_rho_range(ws, result, gain, applicable, rho_float):
+    """The verdict from the proof where it decides: violated with the proved witness
+    (rho* > 0), or holds for every rho > 0 (rho* = 0, with thm1.hurwitz_A_rhoBBP for
+    rho >= 1 and the graph-free argument for the network block, both proved); else the
+    float cases decide, numerical, and say what the proof left open."""
+    if not applicable or result.verdict is Verdict.NOT_APPLICABLE:
+        return result
+    if gain is None or not gain.decided:
+        why = "P not proved" if gain is None else gain.reason
+        result.details["certification"] = {"argument": {"proved": False, "reason": why}}
+        if result.verdict is Verdict.HOLDS:
+            if rho_float is None or rho_float > 0:
+                result.verdict = Verdict.INCONCLUSIVE
+                result.reason = ("the grid synchronizes, but rho* is not decided (float: "
+                                 f"{rho_float}); the proof: {why}")
+            else:
+                result.reason += ("; float64 finds no crossing of the imaginary axis in (0, 1] "
+                                  f"(not proved: {why})")
+        return result
+    if gain.witness_rho is not None:
+        result.verdict, result.rigor = Verdict.VIOLATED, Rigor.CERTIFIED
+        lo, hi = gain.rho_star
+        result.reason = (f"the Remark fails: rho* in [{lo:.10g}, {hi:.10g}] > 0, proved: "
+                         f"{gain.reason}; Theorem 1's rho >= 1 holds. "
+                         f"{result.details.get('corrected_statement', '')}")
+        result.details["certification"] = {"witness": {
+            "rho": gain.witness_rho, "hurwitz_determinant": gain.witness_delta},
+            "rho_star_enclosure": [lo, hi]}
+        return result
+    argument = argument_from(ws, ("thm1.hurwitz_A_rhoBBP", "cond.closed_lhp"), (
+        "every rho > 0: (0, 1] by the Hurwitz determinants (" + gain.reason + "), rho >= 1 by "
+        "thm1.hurwitz_A_rhoBBP, and I kron A - rho L-bar kron I for every rho > 0 by the "
+        "graph-free argument"))
+    if result.verdict is Verdict.HOLDS and argument["proved"]:
+        result.rigor = Rigor.CERTIFIED
+        result.reason = "rho* = 0: " + argument["reason"]
+    result.details["certification"] = {"argument": argument}
     return result
 
 
