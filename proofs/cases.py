@@ -193,17 +193,31 @@ def decide_tails(cases, groups, bound_exponent, case_at, structural_of=None):
     return out
 
 
-def tail_verdict_cases(decisions):
-    """Cases that carry what the tails decide into the claim's verdict: an unsettled or
-    undecided tail makes the claim inconclusive (never holding); a ratio that grows makes it
-    violated only through the witness case evaluated past the crossing (already a case)."""
+def tail_verdict_cases(decisions, covered=None):
+    """Cases that carry what the tails decide into the claim's verdict.
+
+    An unsettled or undecided tail makes the claim inconclusive (never holding), and so does
+    a tail said to hold by a fitted rate alone: the sign of a fitted rate never decides a
+    verdict (a rate from the loop's structure, confirmed on the ladder, is an argument). A
+    ratio that grows makes the claim violated only through the witness case evaluated past
+    the crossing (already a case). ``covered`` names an argument that covers every rho beyond
+    the grid (then the tails are a cross-check only and add no case)."""
+    if covered:
+        return []
     out = []
     for key, d in decisions.items():
+        structural = bool(d.structural and d.structural.get("confirmed"))
         if d.verdict_hint == "inconclusive":
-            out.append(Case(key[0] if isinstance(key, tuple) else key, None, None, None, None,
-                            Verdict.INCONCLUSIVE,
-                            extra={"output": key[1] if isinstance(key, tuple) else None,
-                                   "reason": "tail undecided: " + d.argument}))
+            why = "tail undecided: " + d.argument
+        elif d.verdict_hint == "holds" and not structural:
+            why = ("tail undecided: beyond the ladder only a fitted rate says the bound holds ("
+                   + d.argument + "), and the sign of a fitted rate never decides")
+        else:
+            continue
+        out.append(Case(key[0] if isinstance(key, tuple) else key, None, None, None, None,
+                        Verdict.INCONCLUSIVE,
+                        extra={"output": key[1] if isinstance(key, tuple) else None,
+                               "reason": why}))
     return out
 
 
@@ -277,10 +291,10 @@ def mark_proof(case, proved, reason, lhs_enclosure=None, rhs_enclosure=None):
 
 def certify_result(res, cases, argument=None):
     """Rigor ``certified`` for a Result that holds when every applicable case's verdict is
-    proved (``mark_proof``) and, for a claim over every rho >= 1, the ``argument`` that covers
-    the rest is proved too; otherwise the rigor stays and ``details["certification"]`` says
-    what was not proved."""
-    from verify.claims import Rigor
+    proved (``mark_proof``); its ``proof_scope`` is "statement" when the ``argument`` that
+    covers what no case reaches (every rho >= 1, say) is given and proved too, else "cases".
+    Otherwise the rigor stays and ``details["certification"]`` says what was not proved."""
+    from verify.claims import CASES, STATEMENT, Rigor
 
     counted = [c for c in cases if c.verdict is not Verdict.NOT_APPLICABLE]
     proved = [c for c in counted if c.extra.get("proof", {}).get("proved")]
@@ -294,24 +308,35 @@ def certify_result(res, cases, argument=None):
                                     "reason": first.extra.get("proof", {}).get(
                                         "reason", "no proof attempted for this case")}
     res.details["certification"] = info
-    argument_ok = argument is None or argument.get("proved")
-    if res.verdict is Verdict.HOLDS and counted and not missing and argument_ok:
+    argument_ok = argument is not None and argument.get("proved")
+    if res.verdict is Verdict.HOLDS and counted and not missing:
         res.rigor = Rigor.CERTIFIED
+        res.proof_scope = STATEMENT if argument_ok else CASES
         res.coverage += ("; proved in ball arithmetic: every case" +
-                         (", and the argument in details.certification" if argument else ""))
+                         (", and the argument in details.certification" if argument_ok else
+                          " (the rest is not proved: details.certification.argument)"
+                          if argument else " (only the cases: no argument covers the rest)"))
     return res
 
 
 def argument_from(ws, uses, reason):
     """The argument covering what no case reaches, proved when every claim it rests on holds
-    with rigor symbolic or certified in this run (``ws.results``; a claim not run counts as
-    not proved)."""
-    from verify.claims import Rigor
+    with rigor symbolic or certified in this run, for its statement (``proof_scope``
+    "statement"; ``ws.results``; a claim not run counts as not proved)."""
+    from verify.claims import STATEMENT, Rigor
 
     results = getattr(ws, "results", None) or {}
-    missing = [u for u in uses if u not in results
-               or results[u].verdict is not Verdict.HOLDS
-               or results[u].rigor not in (Rigor.SYMBOLIC, Rigor.CERTIFIED)]
+    missing, cases_only = [], []
+    for u in uses:
+        r = results.get(u)
+        if r is None or r.verdict is not Verdict.HOLDS or r.rigor not in (Rigor.SYMBOLIC,
+                                                                           Rigor.CERTIFIED):
+            missing.append(u)
+        elif r.proof_scope != STATEMENT:
+            cases_only.append(u)
     if missing:
         reason += f" (not proved: {', '.join(missing)} not proved in this run)"
-    return {"proved": not missing, "reason": reason, "rests_on": list(uses)}
+    if cases_only:
+        reason += (f" (not proved beyond the cases: {', '.join(cases_only)} is proved on its "
+                   "evaluated cases only)")
+    return {"proved": not missing and not cases_only, "reason": reason, "rests_on": list(uses)}

@@ -53,7 +53,7 @@ def _single(claim_id, cond, ws, method, coverage, lhs=None, rhs=None,
     return Result(claims.REGISTRY[claim_id], case.verdict, _rigor([cond]),
                   case.extra["reason"], coverage=coverage, method=method, margin=margin,
                   margin_kind=margin_kind, tolerance=_tolerance(ws), cases=[case],
-                  details={"letters": cond.letters})
+                  details={"letters": cond.letters}, proof_scope=claims.STATEMENT)
 
 
 def _pbh_margin(cond):
@@ -159,7 +159,7 @@ def cond_spanning_tree(ws):
     return Result(claims.REGISTRY["cond.spanning_tree"], verdict, Rigor.SYMBOLIC, reason,
                   coverage=f"{len(cases)} graph(s)",
                   method="strongly connected components: exactly one source component",
-                  tolerance=_tolerance(ws), cases=cases)
+                  tolerance=_tolerance(ws), cases=cases, proof_scope=claims.STATEMENT)
 
 
 @claims.claim(

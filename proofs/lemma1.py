@@ -108,6 +108,49 @@ def default_parameters():
 # ============================================================================ part 1
 
 
+@functools.lru_cache(maxsize=1)
+def general_identity():
+    """The similarity for every N at once (sympy block matrices of symbolic size n = N - 1):
+    with L = [[L11, l12], [l21, l22]] and zero row sums (l12 = -L11 1, l22 = -l21 1),
+    T = [[I, -1], [0, 1]] and T^-1 = [[I, 1], [0, 1]],
+
+        T L T^-1 = [[L11 - 1 l21, 0], [l21, 0]],   L11 - 1 l21 = L-bar (l_ij - l_Nj),
+
+    so det(sI - L) = s det(sI - L-bar) for every N, spanning tree or not.
+
+    Returns
+    -------
+    Case
+        holds when sympy reduces the two off blocks to the zero matrix, T T^-1 to I and the
+        top-left block to L11 - 1 l21.
+    """
+    import sympy as sp
+
+    n = sp.Symbol("n", integer=True, positive=True)
+    L11, l21 = sp.MatrixSymbol("L11", n, n), sp.MatrixSymbol("l21", 1, n)
+    one, eye, zero = sp.OneMatrix(n, 1), sp.Identity(n), sp.ZeroMatrix(1, n)
+    L = sp.BlockMatrix([[L11, -L11 * one], [l21, -l21 * one]])
+    T = sp.BlockMatrix([[eye, -one], [zero, sp.Identity(1)]])
+    T_inv = sp.BlockMatrix([[eye, one], [zero, sp.Identity(1)]])
+    product = sp.block_collapse(T * T_inv)
+    M = sp.block_collapse(T * L * T_inv)
+    checks = {
+        "T T^-1 = I": all(sp.expand(product.blocks[i, j]) == (
+            sp.Identity(n) if (i, j) == (0, 0) else sp.Identity(1) if (i, j) == (1, 1)
+            else sp.ZeroMatrix(*product.blocks[i, j].shape)) for i in range(2) for j in range(2)),
+        "top right 0": sp.expand(M.blocks[0, 1]) == sp.ZeroMatrix(n, 1),
+        "bottom right 0": sp.expand(M.blocks[1, 1]) == sp.ZeroMatrix(1, 1),
+        "top left L-bar": sp.expand(M.blocks[0, 0] - (L11 - one * l21)) == sp.ZeroMatrix(n, n),
+    }
+    ok = all(checks.values())
+    return Case(None, None, None, None, None, Verdict.HOLDS if ok else Verdict.VIOLATED,
+                extra={"part": "identity", "N": "every N >= 2 (block matrices of symbolic "
+                       "size)", "checks": checks,
+                       "reason": "T L T^-1 = [[L-bar, 0], [l21, 0]] for every N (sympy block "
+                                 "algebra, symbolic size)" if ok else
+                                 f"the block identity fails: {checks}"})
+
+
 def identity_part(min_n, max_n, charpoly_max_n):
     """Part 1: the symbolic identities for the complete digraph, N = min_n..max_n.
 
@@ -373,6 +416,7 @@ def spectrum_result(ws, params):
     start = time.perf_counter()
     id_cases, id_sum = identity_part(params.identity_min_n, params.identity_max_n,
                                      params.charpoly_max_n)
+    id_cases = [general_identity()] + id_cases
     mt_cases, mt_sum = sweep_part(params.sweep_max_n, params.cache_directory)
     nu_cases, nu_sum = numeric_part(ws.graphs, params.random_ladder, params.random_seed,
                                     ws.tol)
@@ -387,6 +431,14 @@ def spectrum_result(ws, params):
         tol=ws.tol, holds_reason=_holds_text(params, mt_sum, nu_sum), details=details)
     result.tolerance.update(eigvec_condition_max=lx.EIGVEC_CONDITION_MAX,
                             bek_factor=lx.BEK_FACTOR, det_primes=list(lx.DET_PRIMES))
+    # Every N: the similarity in block form (proved here), and det(L-bar) != 0 with a spanning
+    # tree by the directed matrix-tree theorem (cited; checked here on every digraph on
+    # 2..4 nodes); on the selection's graphs both are proved exactly.
+    result.proof_scope = claims.STATEMENT
+    result.details["rests_on_cited"] = (
+        "for every N: det(L-bar) = sum_r det L^(r), one positive monomial per directed "
+        "spanning tree (directed matrix-tree theorem: Tutte 1948, Chaiken 1982), checked "
+        f"exhaustively on the {mt_sum['graphs']:,} digraphs on 2..{params.sweep_max_n} nodes")
     return result
 
 
@@ -400,7 +452,9 @@ def _parameters_dict(params):
 
 
 def _method_text():
-    return ("exact: sympy polynomial identities over ZZ[a_ij] (T L T^-1 block triangular, "
+    return ("exact: the similarity T L T^-1 = [[L-bar, 0], [*, 0]] for every N in sympy block "
+            "algebra of symbolic size; sympy polynomial identities over ZZ[a_ij] (T L T^-1 block "
+            "triangular, "
             "Pi L [I 0]', L [I 0]' Pi, charpoly); integer-polynomial det(L-bar) of every "
             "digraph on <= 4 nodes against brute-force spanning trees, graph.py and an "
             "independent reachability search, and against sympy; per graph, T L T^-1 in "
@@ -411,8 +465,9 @@ def _method_text():
 
 
 def _coverage_text(params, mt_sum, nu_sum):
-    return (f"identity N={params.identity_min_n}..{params.identity_max_n} symbolic "
-            f"(charpoly N={params.identity_min_n}..{params.charpoly_max_n}); all "
+    return (f"every N: the similarity in block form (symbolic) and det(L-bar) != 0 by the "
+            f"directed matrix-tree theorem (cited); identity N={params.identity_min_n}.."
+            f"{params.identity_max_n} symbolic (charpoly N={params.identity_min_n}..{params.charpoly_max_n}); all "
             f"{mt_sum['graphs']:,} labelled digraphs on 2..{params.sweep_max_n} nodes; exact "
             f"similarity on {nu_sum['selection_graphs']} selection graph(s) + "
             f"{nu_sum['random_graphs']} random digraphs up to N={nu_sum['largest_N']}")
@@ -466,5 +521,5 @@ def lemma1_statement(ws):
                          coverage=step.coverage,
                          method=f"statement level: holds only when {SPECTRUM_ID} holds",
                          margin=step.margin, tolerance=dict(step.tolerance), cases=[case],
-                         witness=step.witness,
+                         witness=step.witness, proof_scope=step.proof_scope,
                          details={"steps": {SPECTRUM_ID: step.verdict.value}})

@@ -156,9 +156,15 @@ def _result(claim_id, cases, rigor, reason, basis, ws, method, coverage, details
     if witness is not None:
         reason = f"{witness['witness_text']}; {reason}"
     details = {"basis": basis, **(witness or {}), **(details or {})}
+    # an exact witness of the general argument settles the necessity as stated; one that
+    # witnesses the paper's protocol only (the general claim cited) covers its cases
+    scope = claims.STATEMENT if basis == GENERAL else claims.CASES
+    if basis != GENERAL:
+        details.setdefault("not_proved", "the necessity for every protocol of the form "
+                                         "(protoco1) is cited, not proved: " + basis)
     return Result(claims.REGISTRY[claim_id], verdict, rigor, reason, coverage=coverage,
                   method=method, tolerance={**ws.tol.as_dict(), **(tolerance or {})},
-                  cases=cases, details=details)
+                  cases=cases, details=details, proof_scope=scope)
 
 
 def tree_graphs(ws, max_nodes):

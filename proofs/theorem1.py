@@ -286,8 +286,9 @@ def _decide_rho_range(ws, result, gain, applicable, rho_float):
         result.reason = (f"the Remark fails: rho* in [{lo:.10g}, {hi:.10g}] > 0, proved: "
                          f"{gain.reason}; Theorem 1's rho >= 1 holds. "
                          f"{result.details.get('corrected_statement', '')}")
-        result.details["certification"] = {"witness": {
-            "rho": gain.witness_rho, "hurwitz_determinant": gain.witness_delta},
+        result.details["certification"] = {
+            "proved_cases": 1, "cases": 1,
+            "witness": {"rho": gain.witness_rho, "hurwitz_determinant": gain.witness_delta},
             "rho_star_enclosure": [lo, hi]}
         return result
     argument = argument_from(ws, ("thm1.hurwitz_A_rhoBBP", "cond.closed_lhp"), (
@@ -295,7 +296,7 @@ def _decide_rho_range(ws, result, gain, applicable, rho_float):
         "thm1.hurwitz_A_rhoBBP, and I kron A - rho L-bar kron I for every rho > 0 by the "
         "graph-free argument"))
     if result.verdict is Verdict.HOLDS and argument["proved"]:
-        result.rigor = Rigor.CERTIFIED
+        result.rigor, result.proof_scope = Rigor.CERTIFIED, claims.STATEMENT
         result.reason = "rho* = 0: " + argument["reason"]
     result.details["certification"] = {"argument": argument}
     return result
@@ -416,7 +417,9 @@ def thm1_hurwitz_T2(ws):
         details={"graph_free": graph_free_argument(ws.model.A)})
     argument = argument_from(ws, ("lemma1.spectrum",), (
         "every rho > 0 and every graph with a spanning tree: the eigenvalues are mu - rho "
-        "lambda with Re mu <= 0 (cond.closed_lhp) and Re lambda > 0 (lemma1.spectrum)"))
+        "lambda with Re mu <= 0 (cond.closed_lhp) and Re lambda > 0 (lambda != 0 an "
+        "eigenvalue of L by lemma1.spectrum, Re lambda >= 0 with equality only at 0 by "
+        "Gershgorin's discs |z - l_ii| <= l_ii)"))
     lhp = closed_lhp_proof(ws)
     argument["reason"] += f"; Re mu <= 0: {lhp['how']}"
     argument["proved"] = argument["proved"] and lhp["proved"]

@@ -16,6 +16,7 @@ from proofs.cases import (NETWORK_SIZE_MAX_N, SEARCH_RHO, all_corrected_hold, bo
                           largest_growth, output_case_at, output_key, searched_beyond,
                           tail_coverage, tail_summary, tail_verdict_cases)
 from proofs import bound_proofs
+from proofs.cases import argument_from
 from proofs.theorem1_h2 import almost_case
 from proofs.theorem2 import (FACTORIZATION_FACTOR, FACTORIZATION_S, HINF_AGREEMENT,
                              NORM_REL_ERROR, _failure_case, _hyp_not_applicable, _hypotheses,
@@ -106,7 +107,9 @@ def thm2_tweinf(ws):
     decisions = decide_tails(cases, groups, 1.0,
                              lambda key, rho: tweinf_case(ws, by_name[key[0]], rho, "auto",
                                                           network=False))
-    cases.extend(tail_verdict_cases(decisions))
+    v0 = (getattr(ws, "results", None) or {}).get("thm2.V0")
+    covered = v0 is not None and v0.verdict is Verdict.HOLDS
+    cases.extend(tail_verdict_cases(decisions, covered=covered))
     cases, failures = drop_search_failures(cases)
     for case in cases:
         if case.graph in by_name and case.verdict is not Verdict.NOT_APPLICABLE:
@@ -124,24 +127,26 @@ def thm2_tweinf(ws):
                             "for which (arespecial3) has a solution Q_rho > 0; its steps are "
                             "checked per case there"}
     w = details["worst_ratio"]
+    every_rho = ("every rho >= 1 and delta with a solution Q_rho > 0 of (arespecial3) by "
+                 "thm2.V0's dissipation inequality, integrated from V0(0) = 0 with V0 >= 0: "
+                 "rho^2 ||e-bar||^2 <= ||L-bar||^2 ||Pi||^2 ||w||^2")
     res = _res(
         ws, "thm2.tweinf", cases, Rigor.NUMERICAL,
         method="H-infinity intervals (Hamiltonian iteration after exact power-of-two "
                "scalings) of G_o = (sI - A_o)^-1 E times ||L-bar Pi|| (the exact Kronecker "
                "factorization T_we = (L-bar Pi) kron G_o), and directly at network size for "
                f"N - 1 <= {NETWORK_SIZE_MAX_N}",
-        coverage=tail_coverage(ws, decisions, f"{len(ws.graphs)} graph(s) x {len(_specs(ws))} "
-                               "(rho, delta) case(s) with rho >= 1 and the ladder 1..1e6 at "
-                               "delta = auto"),
+        coverage=(f"{len(ws.graphs)} graph(s) x {len(_specs(ws))} (rho, delta) case(s) with "
+                  "rho >= 1 and the ladder 1..1e6 at delta = auto; " + (every_rho + " (the "
+                  "ladder's fitted rate a cross-check: details.tail)" if covered else
+                  tail_coverage(ws, decisions, "beyond the ladder").split("; ", 1)[-1])),
         holds_reason=(f"below ||L-bar|| ||Pi|| / rho on every case (largest ratio "
                       f"{w['ratio']:.3g} at {w['graph']}, rho = {w['rho']:g}); rho ||G_o|| in "
                       f"[{min(rho_go):.4g}, {max(rho_go):.4g}]; network size and factorization "
                       f"agree on {len(both)} case(s)") if w else "",
         details=details)
-    return bound_proofs.certify_bound_result(res, cases, {
-        "proved": False, "reason": "rho beyond the ladder: the fitted rate of the tail "
-                                   "(verify.tail), in floating point; thm2.V0's argument "
-                                   "is proved per case, not for every rho"})
+    return bound_proofs.certify_bound_result(res, cases, argument_from(
+        ws, ("thm2.V0",), every_rho))
 
 
 # ---------------------------------------------------------------------------------------------

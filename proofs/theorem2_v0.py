@@ -6,6 +6,8 @@ arithmetic), (2) Young's inequality as a Gram factorization, (3) the norm produc
 feasible bounded real LMI is the cross-check. The shared case machinery is proofs.theorem2's.
 """
 
+import functools
+
 import numpy as np
 
 from proofs.cases import NETWORK_SIZE_MAX_N, certify_result, mark_proof
@@ -22,6 +24,52 @@ from verify.tolerances import EPS
 
 # ---------------------------------------------------------------------------------------------
 # thm2.V0
+
+
+@functools.lru_cache(maxsize=2)
+def symbolic_step_one(rho_squared_factor=1):
+    """Step (1) for every rho, delta and every symmetric invertible Q solving (arespecial3),
+    in sympy's noncommutative matrix algebra (matrix symbols of symbolic sizes n, w, p):
+
+        Q^-1 (Q A' + A Q + EE' - delta^-2 Q C'C Q + rho^2 Q^2) Q^-1
+            = (Q^-1 A_o + A_o' Q^-1) + rho^2 I + Q^-1 EE' Q^-1 + delta^-2 C'C,
+
+    A_o = A - delta^-2 Q C'C, A_o' = A' - delta^-2 C'C Q (Q' = Q). The left side is 0 for a
+    solution, so Q^-1 A_o + A_o'Q^-1 = -rho^2 I - Q^-1 EE'Q^-1 - delta^-2 C'C exactly.
+    ``rho_squared_factor`` scales the rho^2 I of the right side (not 1: a negative control,
+    a wrong identity that must not reduce to 0).
+
+    Returns
+    -------
+    dict
+        ``holds`` (sympy reduces the difference to the zero matrix) and the identity.
+    """
+    import sympy as sp
+
+    n, w, p = sp.symbols("n w p", integer=True, positive=True)
+    A, E = sp.MatrixSymbol("A", n, n), sp.MatrixSymbol("E", n, w)
+    C, Q = sp.MatrixSymbol("C", p, n), sp.MatrixSymbol("Q", n, n)
+    rho, delta = sp.symbols("rho delta", positive=True)
+    Qi = Q.I
+    are = Q * A.T + A * Q + E * E.T - delta ** -2 * Q * C.T * C * Q + rho ** 2 * Q * Q
+    Ao, Ao_t = A - delta ** -2 * Q * C.T * C, A.T - delta ** -2 * C.T * C * Q
+    rhs = (Qi * Ao + Ao_t * Qi + rho_squared_factor * rho ** 2 * sp.Identity(n)
+           + Qi * E * E.T * Qi + delta ** -2 * C.T * C)
+    difference = sp.expand(Qi * are * Qi - rhs)
+    return {"holds": difference == sp.ZeroMatrix(n, n),
+            "identity": "Q^-1 (arespecial3) Q^-1 = (Q^-1 A_o + A_o'Q^-1) + rho^2 I + "
+                        "Q^-1 EE'Q^-1 + delta^-2 C'C, for symbolic A (n x n), E (n x w), "
+                        "C (p x n), invertible symmetric Q",
+            "method": "sympy noncommutative matrix expressions of symbolic size, expanded"}
+
+
+#: Why V0's inequality holds at every (rho, delta) where (arespecial3) has a solution
+#: Q_rho > 0, once step (1) is proved symbolically: (2) 2 a'b <= |a|^2 + |b|^2 with
+#: a = (I kron E'Q^-1) e-bar, b = (L-bar Pi kron I) w; (3) ||L-bar Pi|| <= ||L-bar|| ||Pi||.
+V0_ARGUMENT = ("every rho >= 1 and delta with a solution Q_rho > 0 of (arespecial3): step (1) "
+               "is an identity of the matrix algebra (proved symbolically: {identity}), (2) "
+               "Young's inequality 2 a'b <= |a|^2 + |b|^2 and (3) the submultiplicativity of "
+               "the 2-norm hold for every input; the existence of such delta is are.Q's")
 
 
 def identity_check(A, C, E, Q, rho, delta, dps=V0_DPS):
@@ -284,4 +332,9 @@ def thm2_V0(ws):
                  ">= 1; at any other rho step (1) is exact algebra given a solution Q_rho > 0 of "
                  "(arespecial3) (are.Q), and (2), (3) are identities",
         holds_reason=reason, details=details)
-    return certify_result(res, cases)
+    step_one = symbolic_step_one()
+    details["symbolic_step_one"] = step_one
+    return certify_result(res, cases, {
+        "proved": bool(step_one["holds"]),
+        "reason": V0_ARGUMENT.format(identity=step_one["identity"]) if step_one["holds"]
+        else "step (1) is not reduced to 0 symbolically: " + step_one["identity"]})

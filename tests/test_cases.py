@@ -72,12 +72,21 @@ def _decision(kind, hint, rhos=(), growth=None):
 
 
 def test_tail_verdict_cases_only_for_undecided_tails():
+    """An unsettled tail, and a tail said to hold by a fitted rate alone, are undecided: the
+    sign of a fitted rate never decides. A structural rate confirmed on the ladder decides; a
+    growing ratio decides only through its evaluated witness (no case here)."""
+    structural = _decision("ratio_decays", "holds")
+    structural.structural = {"confirmed": True}
     decisions = {("g", "x-bar"): _decision("unsettled", "inconclusive"),
                  ("h", "pair"): _decision("ratio_grows", "violated"),
-                 ("k", "x-bar"): _decision("ratio_decays", "holds")}
+                 ("k", "x-bar"): _decision("ratio_decays", "holds"),
+                 ("s", "x-bar"): structural}
     out = pc.tail_verdict_cases(decisions)
-    assert len(out) == 1 and out[0].verdict is I and out[0].graph == "g"
+    assert [c.graph for c in out] == ["g", "k"] and all(c.verdict is I for c in out)
     assert "tail undecided" in out[0].extra["reason"] and out[0].extra["output"] == "x-bar"
+    assert "fitted rate never decides" in out[1].extra["reason"]
+    # an argument that covers every rho beyond the grid leaves the tails a cross-check
+    assert pc.tail_verdict_cases(decisions, covered=True) == []
 
 
 def test_largest_growth_and_format():

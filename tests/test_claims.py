@@ -342,10 +342,11 @@ def test_result_and_claim_to_dict_have_every_field():
     case = Case("g", 1.0, None, 1.0, 2.0, H)
     r = Result(c, H, Rigor.CERTIFIED, "why", coverage="cov", method="m", margin=float("-inf"),
                margin_kind="absolute", tolerance={"t": 1}, cases=[case], witness={"w": 1},
-               details={"d": 2})
+               details={"d": 2}, proof_scope="cases")
     assert r.to_dict() == {
         "id": "a.b", "ref": "Lemma 1", "statement": "it holds", "uses": ["x", "y"],
-        "verdict": "holds", "rigor": "certified", "coverage": "cov", "method": "m",
+        "verdict": "holds", "rigor": "certified", "proof_scope": "cases",
+        "coverage": "cov", "method": "m",
         "margin": "-inf", "margin_kind": "absolute", "reason": "why", "tolerance": {"t": 1},
         "cases": [case.to_dict()], "witness": {"w": 1}, "details": {"d": 2}}
 
@@ -650,3 +651,51 @@ def test_holding_beside_not_applicable_cases_says_where_it_does_not_apply():
 def test_matches_takes_the_statement_with_its_steps_and_nothing_else(claim_id, pattern,
                                                                       expected):
     assert claims.matches(claim_id, pattern) is expected
+
+
+# ------------------------------------------------------------------------ proof scope
+
+
+def test_a_proof_covers_only_its_cases_unless_the_check_says_more(registry):
+    """Fail-closed: a certified 'holds' without an explicit scope covers its cases only; a
+    proved violation settles the statement; a numerical result has no scope."""
+    def certified(scope=None, verdict=H):
+        def check(ws):
+            return Result(claims.REGISTRY["a"], verdict, Rigor.CERTIFIED, "proved",
+                          proof_scope=scope)
+        return check
+    for scope, verdict, want in ((None, H, "cases"), ("statement", H, "statement"),
+                                 (None, V, "statement")):
+        a = fake_claim("a", check=certified(scope, verdict))
+        registry.update(a=a)
+        r, = claims.run_claims([a], FakeWorkspace())
+        assert r.proof_scope == want and claims.rigor_label(r) == (
+            "certified (cases)" if want == "cases" else "certified")
+    b = fake_claim("a")
+    registry.update(a=b)
+    r, = claims.run_claims([b], FakeWorkspace())
+    assert r.rigor is Rigor.NUMERICAL and r.proof_scope is None
+
+
+def test_a_certified_verdict_on_a_numerical_hypothesis_is_numerical(registry):
+    """A claim proved on its own but resting on a cond.* decided in floating point only is
+    numerical, and its reason names that hypothesis."""
+    def numerical_hypothesis(ws):
+        return Result(claims.REGISTRY["cond.x"], H, Rigor.NUMERICAL, "float64 rank test")
+
+    def proved(ws):
+        return Result(claims.REGISTRY["t.proved"], H, Rigor.CERTIFIED, "proved",
+                      proof_scope="statement")
+    cond = fake_claim("cond.x", check=numerical_hypothesis)
+    t = fake_claim("t.proved", uses=("cond.x",), check=proved)
+    registry.update({"cond.x": cond, "t.proved": t})
+    out = {r.claim.id: r for r in claims.run_claims([cond, t], FakeWorkspace())}
+    r = out["t.proved"]
+    assert r.verdict is H and r.rigor is Rigor.NUMERICAL and r.proof_scope is None
+    assert "cond.x" in r.reason and "floating point" in r.reason
+    # control: the same hypothesis decided exactly leaves the proof certified
+    cond2 = fake_claim("cond.x", check=lambda ws: Result(claims.REGISTRY["cond.x"], H,
+                                                          Rigor.SYMBOLIC, "exact"))
+    registry.update({"cond.x": cond2})
+    out = {r.claim.id: r for r in claims.run_claims([cond2, t], FakeWorkspace())}
+    assert out["t.proved"].rigor is Rigor.CERTIFIED

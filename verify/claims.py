@@ -15,7 +15,8 @@ from enum import Enum
 import numpy as np
 
 __all__ = ["Verdict", "Rigor", "Case", "Result", "Claim", "claim", "REGISTRY", "load_all",
-           "select", "run_claims", "combine", "exit_code", "case_verdict", "relative_margin"]
+           "select", "run_claims", "combine", "exit_code", "case_verdict", "relative_margin",
+           "STATEMENT", "CASES", "rigor_label"]
 
 
 class Verdict(str, Enum):
@@ -29,6 +30,10 @@ class Rigor(str, Enum):
     SYMBOLIC = "symbolic"
     CERTIFIED = "certified"
     NUMERICAL = "numerical"
+
+
+#: What a proof covers (Result.proof_scope).
+STATEMENT, CASES = "statement", "cases"
 
 
 _RIGOR_ORDER = [Rigor.SYMBOLIC, Rigor.CERTIFIED, Rigor.NUMERICAL]
@@ -72,12 +77,17 @@ class Result:
     cases: list = field(default_factory=list)
     witness: dict | None = None
     details: dict = field(default_factory=dict)
+    #: For a symbolic or certified verdict: "statement" when the proof covers the claim as
+    #: stated (every rho >= 1, every graph of the selection; a proved witness refutes it),
+    #: "cases" when only the evaluated cases are proved. None for a numerical one.
+    proof_scope: str | None = None
 
     def to_dict(self):
         return {
             "id": self.claim.id, "ref": self.claim.ref, "statement": self.claim.statement,
             "uses": list(self.claim.uses), "verdict": self.verdict.value,
-            "rigor": self.rigor.value, "coverage": self.coverage, "method": self.method,
+            "rigor": self.rigor.value, "proof_scope": self.proof_scope,
+            "coverage": self.coverage, "method": self.method,
             "margin": _num(self.margin), "margin_kind": self.margin_kind,
             "reason": self.reason, "tolerance": self.tolerance,
             "cases": [c.to_dict() for c in self.cases], "witness": self.witness,
@@ -237,7 +247,7 @@ def _gate(result, done):
         result.reason = f"its own cases hold, but it uses {names}; " + result.reason
         if result.rigor is Rigor.CERTIFIED:
             # its own cases are proved, the claim is not: "certified" would say it is
-            result.rigor = Rigor.NUMERICAL
+            result.rigor, result.proof_scope = Rigor.NUMERICAL, None
             result.details.setdefault("certification", {})["withdrawn"] = (
                 f"its own cases are proved, but it uses {names}")
     return result
@@ -330,6 +340,7 @@ def statement_result(claim_, done, statement_ids, applies=None):
     failing = [r for r in uses if r.verdict in (Verdict.VIOLATED, Verdict.INCONCLUSIVE)]
     hypotheses = [r for r in uses if r.verdict is Verdict.NOT_APPLICABLE]
     rigor = weakest_rigor([r.rigor for r in uses])
+    scope = CASES if any(r.proof_scope == CASES for r in uses) else STATEMENT
     listing = {r.claim.id: r.verdict.value for r in uses}
     if violated_statement:
         ids = ", ".join(r.claim.id for r in violated_statement)
@@ -338,26 +349,27 @@ def statement_result(claim_, done, statement_ids, applies=None):
     if missing:
         return Result(claim_, Verdict.INCONCLUSIVE, rigor,
                       f"not all it uses was run: {', '.join(missing)}",
-                      details={"uses": listing})
+                      details={"uses": listing}, proof_scope=scope)
     applying = [r for r in uses if r.claim.id in applies]
     if hypotheses and applying and all(r.verdict is Verdict.NOT_APPLICABLE for r in applying):
         first = next((r for r in hypotheses if r.claim.id.startswith("cond.")), hypotheses[0])
         return Result(claim_, Verdict.NOT_APPLICABLE, rigor,
                       f"a hypothesis fails: {first.claim.id}: {first.reason}",
-                      details={"uses": listing})
+                      details={"uses": listing}, proof_scope=scope)
     if not failing:
         reason = "every claim it uses holds"
         if hypotheses:
             reason += " where its hypotheses hold (not applicable: " + ", ".join(
                 r.claim.id for r in hypotheses) + ")"
-        return Result(claim_, Verdict.HOLDS, rigor, reason, details={"uses": listing})
+        return Result(claim_, Verdict.HOLDS, rigor, reason, details={"uses": listing},
+                      proof_scope=scope)
     own = [r for r in uses if r.claim.id in statement_ids]
     own_ok = all(r.verdict in (Verdict.HOLDS, Verdict.NOT_APPLICABLE) for r in own)
     steps = ", ".join(f"{r.claim.id} ({r.verdict.value})" for r in failing)
     prefix = ("its statement's own checks hold, but its proof as written does not: "
               if own_ok else "")
     return Result(claim_, Verdict.INCONCLUSIVE, rigor, prefix + steps,
-                  details={"uses": listing})
+                  details={"uses": listing}, proof_scope=scope)
 
 
 def _exact_hypotheses(result, done):
@@ -370,13 +382,35 @@ def _exact_hypotheses(result, done):
             if cid in done and done[cid].rigor is Rigor.NUMERICAL]
     if weak:
         was = result.rigor.value
-        result.rigor = Rigor.NUMERICAL
+        result.rigor, result.proof_scope = Rigor.NUMERICAL, None
         names = ", ".join(weak)
         result.details.setdefault("certification", {})["withdrawn"] = (
             f"{was} on its own, but it rests on {names}, decided in floating point only")
         result.reason += f" ({was} on its own; numerical because {names} is decided in " \
                          "floating point only)"
     return result
+
+
+def _scoped(result):
+    """Every symbolic or certified result says what its proof covers: a proved violation (a
+    witness) or a hypothesis decided exactly settles the statement; a holding proof covers
+    the statement only where its check said so, else only its cases (fail-closed). A
+    numerical result has no scope."""
+    if result.rigor is Rigor.NUMERICAL:
+        result.proof_scope = None
+    elif result.proof_scope not in (STATEMENT, CASES):
+        result.proof_scope = (STATEMENT if result.verdict in (Verdict.VIOLATED,
+                                                              Verdict.NOT_APPLICABLE)
+                              else CASES)
+    return result
+
+
+def rigor_label(result):
+    """The rigor as the table prints it: 'certified', or 'certified (cases)' when the proof
+    covers the evaluated cases only."""
+    if result.rigor is not Rigor.NUMERICAL and result.proof_scope == CASES:
+        return f"{result.rigor.value} (cases)"
+    return result.rigor.value
 
 
 def run_claims(claims, workspace, on_result=None, gate_hypotheses=True):
@@ -393,9 +427,9 @@ def run_claims(claims, workspace, on_result=None, gate_hypotheses=True):
     for c in claims:
         failing = failing_hypothesis(c, done) if gate_hypotheses else None
         if failing is not None:
-            result = _not_applicable_result(c, *failing)
+            result = _scoped(_not_applicable_result(c, *failing))
         else:
-            result = _exact_hypotheses(_gate(_checked(c, workspace), done), done)
+            result = _scoped(_exact_hypotheses(_gate(_checked(c, workspace), done), done))
         done[c.id] = result
         if on_result:
             on_result(result)

@@ -15,9 +15,13 @@ from importlib import metadata
 from pathlib import Path
 
 import verify
+from verify.claims import rigor_label
 from verify.errors import InputError
 
 RESULTS_SCHEMA = "verify.results/1"
+#: The revision of the results document within verify.results/1: 1.1 adds each claim's
+#: ``proof_scope`` (documents without it are revision 1.0; ``verify reproduce`` reads both).
+RESULTS_REVISION = "1.1"
 PACKAGES = ("numpy", "scipy", "sympy", "cvxpy", "clarabel", "casadi", "matplotlib",
             "python-flint", "mpmath", "networkx", "tqdm", "control", "slycot")
 
@@ -222,7 +226,7 @@ def results_document(results, selection, command, started=None):
     its numbers within; see :mod:`verify.reproduce`) unless the claim set its own."""
     from verify.reproduce import with_reproduce_tolerance
 
-    return {"schema": RESULTS_SCHEMA,
+    return {"schema": RESULTS_SCHEMA, "schema_revision": RESULTS_REVISION,
             "provenance": provenance(command, selection.seed, started),
             "inputs": selection.inputs_dict(),
             "claims": [with_reproduce_tolerance(r.to_dict()) for r in results]}
@@ -240,6 +244,8 @@ TABLE_WIDTH = 150
 #: The mark after a claim id whose check evaluated rho outside the selection.
 BEYOND_MARK = "*"
 _ID_WIDTH = 34
+#: "certified (cases)": a proof of the evaluated cases only (claims.rigor_label).
+_RIGOR_WIDTH = 17
 
 
 def searched_beyond(result):
@@ -255,7 +261,7 @@ def searched_beyond(result):
 def _row_prefix(result):
     mark = BEYOND_MARK if searched_beyond(result) else ""
     return (f"{result.claim.id + mark:<{_ID_WIDTH}} {result.verdict.value:<15} "
-            f"{result.rigor.value:<10} {_fmt_margin(result):>12}  ")
+            f"{rigor_label(result):<{_RIGOR_WIDTH}} {_fmt_margin(result):>12}  ")
 
 
 def one_line(text):
@@ -284,8 +290,8 @@ def format_row(result, width=TABLE_WIDTH, verbose=False):
 
 
 def table_header():
-    return (f"{'claim':<{_ID_WIDTH}} {'verdict':<15} {'rigor':<10} {'margin':>12}  reason\n"
-            + "-" * 110)
+    return (f"{'claim':<{_ID_WIDTH}} {'verdict':<15} {'rigor':<{_RIGOR_WIDTH}} {'margin':>12}  "
+            "reason\n" + "-" * 117)
 
 
 def _fmt_value(v):
@@ -346,7 +352,7 @@ def explain(result, width=100):
         one_line(text) or "-", width, initial_indent=f"  {label:<11}",
         subsequent_indent=" " * 13, break_long_words=True, break_on_hyphens=False)
     mark = f" {BEYOND_MARK}" if searched_beyond(result) else ""
-    lines = [f"== {c.id}{mark}: {result.verdict.value} ({result.rigor.value}) ==",
+    lines = [f"== {c.id}{mark}: {result.verdict.value} ({rigor_label(result)}) ==",
              wrap("ref:", c.ref), wrap("statement:", c.statement),
              wrap("uses:", ", ".join(c.uses) if c.uses else "-"),
              wrap("reason:", result.reason), wrap("coverage:", result.coverage),
@@ -360,6 +366,9 @@ def explain(result, width=100):
     proof = certification_line(result)
     if proof:
         lines.append(wrap("proof:", proof))
+    scope = scope_line(result)
+    if scope:
+        lines.append(wrap("scope:", scope))
     if result.witness is None:
         lines.append("  witness:   null")
     else:
@@ -369,13 +378,29 @@ def explain(result, width=100):
     return "\n".join(lines)
 
 
+def scope_line(result):
+    """What the proof of a symbolic or certified result covers, and what is left, or None
+    for a numerical one."""
+    if result.rigor.value == "numerical":
+        return None
+    if result.proof_scope == "statement":
+        return "the proof covers the claim as stated"
+    info = result.details.get("certification") if result.details else None
+    arg = info.get("argument") if isinstance(info, Mapping) else None
+    left = (arg.get("reason") if isinstance(arg, Mapping) and arg.get("reason") else
+            result.details.get("not_proved") if result.details else None)
+    return ("only the evaluated cases are proved; left: " +
+            (left or "no argument covers what the cases do not reach"))
+
+
 def certification_line(result):
     """One line on the proof in ball arithmetic (details.certification), or None when the
     claim has none: what was proved, or the first case not proved and why."""
     info = result.details.get("certification") if result.details else None
     if not info:
         return None
-    head = f"{info['proved_cases']} of {info['cases']} case(s) proved in ball arithmetic"
+    head = (f"{info['proved_cases']} of {info['cases']} case(s) proved in ball arithmetic"
+            if "proved_cases" in info else "proved in ball arithmetic")
     arg = info.get("argument")
     if arg:
         text = arg.get("reason") or arg.get("uniqueness", "")
@@ -395,8 +420,11 @@ def rigor_counts(results):
     counts = {}
     for r in results:
         counts[r.rigor.value] = counts.get(r.rigor.value, 0) + 1
+    cases = sum(1 for r in results if r.rigor.value != "numerical" and r.proof_scope == "cases")
+    scope = (f" ({cases} of these for the evaluated cases only, marked '(cases)')" if cases
+             else "")
     return (f"proofs: {counts.get('symbolic', 0)} symbolic, {counts.get('certified', 0)} "
-            f"certified (ball arithmetic); {counts.get('numerical', 0)} numerical "
+            f"certified (ball arithmetic){scope}; {counts.get('numerical', 0)} numerical "
             "(--explain ID: what could not be proved)")
 
 

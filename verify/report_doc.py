@@ -134,6 +134,15 @@ def fmt_margin(claim):
     return text + ("" if claim.get("margin_kind", "relative") == "relative" else " (abs)")
 
 
+def rigor_text(claim):
+    """A results document claim's rigor as the table prints it: 'certified (cases)' when its
+    proof covers the evaluated cases only (verify.claims.rigor_label)."""
+    rigor = claim.get("rigor", "")
+    if rigor in ("symbolic", "certified") and claim.get("proof_scope") == "cases":
+        return f"{rigor} (cases)"
+    return rigor
+
+
 def short(text, limit=_REASON_CUT):
     text = " ".join(str(text or "").split())
     return text if len(text) <= limit else text[:limit - 3].rstrip() + "..."
@@ -298,7 +307,7 @@ def _md_table(header, rows):
 def verdict_table_rows(content, cut=True):
     rows = []
     for c in content.claims():
-        rows.append([c["id"], c.get("ref", ""), c["verdict"], c.get("rigor", ""),
+        rows.append([c["id"], c.get("ref", ""), c["verdict"], rigor_text(c),
                      short(c.get("coverage", ""), 90) if cut else c.get("coverage", ""),
                      fmt_margin(c), short(c.get("reason", "")) if cut else c.get("reason", "")])
     return rows
@@ -367,7 +376,7 @@ def _md_findings(content):
 
 
 def _md_claim(c):
-    out = [f"### `{c['id']}`: {c['verdict']} ({c.get('rigor', '')})", "",
+    out = [f"### `{c['id']}`: {c['verdict']} ({rigor_text(c)})", "",
            f"*{c.get('ref', '')}.* {c.get('statement', '')}", "",
            f"- reason: {' '.join(str(c.get('reason', '')).split())}",
            f"- coverage: {c.get('coverage', '') or '-'}",
@@ -479,7 +488,7 @@ def verdict_table_html(content, link=True):
     for c in content.claims():
         cid = (("html", f'<a href="#claim-{_e(c["id"])}"><code>{_e(c["id"])}</code></a>')
                if link else ("html", f"<code>{_e(c['id'])}</code>"))
-        rows.append([cid, c.get("ref", ""), _verdict_html(c["verdict"]), c.get("rigor", ""),
+        rows.append([cid, c.get("ref", ""), _verdict_html(c["verdict"]), rigor_text(c),
                      short(c.get("coverage", ""), 90), fmt_margin(c), short(c.get("reason", ""))])
     return _html_table(VERDICT_HEADER, rows, numeric=(5,), table_class="verdicts")
 
@@ -547,7 +556,7 @@ def _claim_html(c, figs, inline):
     v = c["verdict"]
     parts = [f'<div class="claim claim-{_e(v)}" id="claim-{_e(c["id"])}">',
              f'<h3><code>{_e(c["id"])}</code>: <span class="verdict {_e(v)}">{_e(v)}</span> '
-             f'<span class="muted">({_e(c.get("rigor", ""))})</span></h3>',
+             f'<span class="muted">({_e(rigor_text(c))})</span></h3>',
              f'<p><i>{_e(c.get("ref", ""))}.</i> {_e(c.get("statement", ""))}</p>',
              f'<p><b>Reason.</b> {_e(c.get("reason", ""))}</p>',
              f'<p class="muted"><b>Coverage:</b> {_e(c.get("coverage", "") or "-")}. '
@@ -611,7 +620,7 @@ def latex_table(content, reason_width="6.5cm"):
             verdict = f"\\textbf{{{verdict}}}"
         lines.append(" & ".join([f"\\texttt{{{tex_escape(c['id'])}}}",
                                  tex_escape(short(c.get("ref", ""), 60)), verdict,
-                                 tex_escape(c.get("rigor", "")), tex_escape(fmt_margin(c)),
+                                 tex_escape(rigor_text(c)), tex_escape(fmt_margin(c)),
                                  tex_escape(short(c.get("reason", ""), 160))]) + " \\\\")
     lines += ["\\hline", "\\end{tabular}}", ""]
     return "\n".join(lines)

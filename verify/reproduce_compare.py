@@ -11,7 +11,8 @@ What is compared
 ----------------
 Exactly (categorical):
     the set of claim ids (a claim in one document only is a difference); per claim its
-    ``verdict``, ``rigor`` and ``margin_kind``; the set of cases (matched by graph, the
+    ``verdict``, ``rigor``, ``proof_scope`` (where the baseline recorded it) and
+    ``margin_kind``; the set of cases (matched by graph, the
     identifying keys :data:`CASE_IDENTITY_KEYS`, and rho, delta within tolerance); per case
     its ``verdict`` and the flags :data:`CASE_FLAGS`; whether a witness exists, and the
     witness's ``verdict`` and identifying keys.
@@ -493,6 +494,10 @@ def compare_claim(b, n):
         if b.get(key, "relative" if key == "margin_kind" else None) != \
                 n.get(key, "relative" if key == "margin_kind" else None):
             out.append(Difference(cid, None, key, b.get(key), n.get(key)))
+    # a revision 1.0 baseline did not record proof_scope: nothing to compare there
+    if "proof_scope" in b and b.get("proof_scope") != n.get("proof_scope"):
+        out.append(Difference(cid, None, "proof_scope", b.get("proof_scope"),
+                              n.get("proof_scope")))
     t_m = margin_tolerance(b, n, tol)
     if not _same_value(b.get("margin"), n.get("margin"), t_m):
         out.append(Difference(cid, None, "margin", b.get("margin"), n.get("margin"), t_m))
