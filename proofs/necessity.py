@@ -46,7 +46,7 @@ GENERAL = "witnessed-general"
 LITERATURE = "witnessed-for-paper-protocol; general claim cites [saberi-lin-stoorvogel]"
 #: Which necessity argument each claim witnesses (for `verify list` and the README).
 BASIS = {"nec.stabilizable": GENERAL, "nec.detectable": GENERAL, "nec.spanning_tree": GENERAL,
-         "nec.closed_lhp": GENERAL, "nec.imE_in_imB": LITERATURE,
+         "nec.closed_lhp": GENERAL, "nec.imE_in_imB": GENERAL,
          "nec.min_phase_left_invertible": LITERATURE}
 
 #: rho values at which the eigenvector identities are checked ("for any rho").

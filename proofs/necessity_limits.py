@@ -14,7 +14,8 @@ from proofs.necessity import (BUILT_IN, C_MINPHASE, C_NONMINPHASE, DI_A, DI_B, E
                               SMALL_EPSILONS, TWO_COMPONENTS, UNSTABLE_SHIFT, _constants,
                               _first_tree_graph, _lam_text, _names, _q_admissibility,
                               _residual_tol, _result, witness_info)
-from verify import claims, conditions, exact_spectrum, norms, protocols, riccati, riccati_mp
+from verify import (certify_lower, claims, conditions, exact_spectrum, norms, protocols,
+                    riccati, riccati_mp)
 from verify.claims import Case, Rigor, Verdict
 from verify.errors import SolverError, VerifyError
 from verify.graph import Graph, builtin_graph
@@ -475,9 +476,10 @@ def _ratio(values):
     "nec.imE_in_imB",
     ref="Theorem 1 (mainthm2) 1 'only if' (d) ([saberi-lin-stoorvogel, Corollary 2.4]); "
         "Theorem 2 (mainthm4) 1 'only if' (e) ([saberi-lin-stoorvogel, Theorem 2.3])",
-    statement="With im E not in im B, H2 almost synchronization fails: for the paper's "
-              "Protocol 1 the H2 norm of T_{w x-bar} does not go to 0 as rho grows."
-              f" Basis: {LITERATURE}.")
+    statement="With im E not in im B, H2 almost synchronization fails: for every protocol of "
+              "the form (protoco1) the H2 norm of T_{w x-bar} is bounded below uniformly in "
+              "rho (for the paper's Protocol 1 it does not go to 0)."
+              f" Basis: {GENERAL}.")
 def nec_imE_in_imB(ws):
     graphs, graph_note = _first_tree_graph(ws)
     graph = graphs[0]
@@ -512,23 +514,40 @@ def nec_imE_in_imB(ws):
     model, control, h2w, h2c, source, why = pair
     cond = own if source == OWN else conditions.im_E_in_im_B(model.B, model.E, ws.tol)
     rw, rc = _ratio(h2w), _ratio(h2c)
-    ok = (cond.holds is False and rw is not None and rw > PLATEAU_RATIO
-          and rc is not None and rc < PLATEAU_RATIO)
-    case = Case(graph.name, H2_RHOS[-1], None, PLATEAU_RATIO, rw,
+    lower = certify_lower.h2_lower_bound(model, graph.N)
+    proved = bool(cond.holds is False and lower is not None and lower["proved"]
+                  and lower["value"] > 0)
+    floats_ok = (rw is not None and rw > PLATEAU_RATIO and rc is not None
+                 and rc < PLATEAU_RATIO)
+    consistent = all(h is None or h >= lower["value"] for h in h2w) if proved else True
+    ok = cond.holds is False and (proved and consistent or floats_ok and not proved)
+    case = Case(graph.name, H2_RHOS[-1], None, lower["value"] if proved else PLATEAU_RATIO,
+                min((h for h in h2w if h is not None), default=None) if proved else rw,
                 Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
                     "rhos": list(H2_RHOS), "h2_witness": h2w, "h2_control": h2c,
                     "ratio_witness": rw, "ratio_control": rc, "condition": cond.to_dict(),
+                    "lower_bound": lower, "float_values_above_the_bound": consistent,
                     "reason": f"h2 of {model.name}: {_fmt_list(h2w)}; of the control "
                               f"{control.name}: {_fmt_list(h2c)}"})
-    reason = (f"witnessed for the paper's Protocol 1 only; the general claim rests on "
-              f"[saberi-lin-stoorvogel]: with E outside im B, ||T_w x-bar||_H2 = "
-              f"{_fmt_list(h2w)} at rho = {list(H2_RHOS)} (last ratio {rw:.3g} > "
-              f"{PLATEAU_RATIO}: it plateaus), while the control with E inside im B decays "
-              f"({_fmt_list(h2c)}, last ratio {rc:.3g})") if ok else ""
+    if proved:
+        reason = (f"for every protocol of the form (protoco1) and every rho: "
+                  f"{lower['reason']}; cross-check, the paper's Protocol 1 on {graph.name}: "
+                  f"H2 = {_fmt_list(h2w)} at rho = {list(H2_RHOS)}, each above the bound"
+                  + ("" if consistent else " (NOT: the float values contradict the bound)"))
+    else:
+        reason = (f"witnessed for the paper's Protocol 1 only; the general claim rests on "
+                  f"[saberi-lin-stoorvogel]: with E outside im B, ||T_w x-bar||_H2 = "
+                  f"{_fmt_list(h2w)} at rho = {list(H2_RHOS)} (last ratio {rw:.3g} > "
+                  f"{PLATEAU_RATIO}: it plateaus), while the control with E inside im B decays "
+                  f"({_fmt_list(h2c)}, last ratio {rc:.3g})") if ok else ""
     witness = witness_info(source, [model], [graph], why, graph_note)
-    return _result("nec.imE_in_imB", [case], Rigor.NUMERICAL, reason, LITERATURE, ws,
-                   "H2 norm from the Gramian of Protocol 1's sync-error realization "
-                   "(verify.norms.h2_norm)", f"{len(H2_RHOS)} rho values, 2 models",
+    return _result("nec.imE_in_imB", [case], Rigor.CERTIFIED if proved and ok else
+                   Rigor.NUMERICAL, reason, GENERAL if proved and ok else LITERATURE, ws,
+                   "a lower bound on the H2 norm uniform in rho and in the protocol, proved "
+                   "in ball arithmetic (verify.certify_lower); the H2 norms of Protocol 1's "
+                   "sync-error realization (verify.norms.h2_norm) as a cross-check",
+                   f"every rho and protocol by the bound; {len(H2_RHOS)} rho values, 2 models "
+                   "cross-checked",
                    details={"witness_model_data": model.to_dict(),
                             "control_model": control.to_dict(),
                             "own_condition": own.to_dict(), "notes": notes},

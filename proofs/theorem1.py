@@ -619,10 +619,26 @@ def _prove_theta(ws, cases, which):
             mark_proof(case, enc is not None and enc[1] < 0,
                        f"lambda_max in {enc}" if enc else "lambda_max not enclosed",
                        lhs_enclosure=enc)
-        at_one = certify.negative_definite(certify_loops.theta_matrix(model, pc.X, 1.0, scale))
+    at_one = theta_at_one(ws)
     return {"proved": bool(at_one.holds), "reason": (
         "for all rho >= 1: the matrix is t M(1) + (1 - t)(-c BB') with t = 1/rho in (0, 1], "
-        f"-c BB' <= 0, and M(1) < 0 proved on the enclosed P ({at_one.reason})")}
+        "-c BB' <= 0, and M(1) < 0 proved on the enclosed P (at c = 1; c > 0 scales it) "
+        f"({at_one.reason})")}
+
+
+def theta_at_one(ws):
+    """M(1) = Acl Theta + Theta Acl' + BB' at rho = 1 with Theta = P^-1 (thm1.theta's matrix;
+    thm1.theta0's is c times it) proved negative definite on the enclosed P: with thm1's
+    convexity in 1/rho, the Lyapunov inequalities of Theta and Theta0 for every rho >= 1.
+    A verify.certify.Definiteness (holds False with the reason when P is not proved)."""
+    def compute():
+        pc = ws.P_certified()
+        if not pc.proved:
+            return certify.Definiteness(None, None, "none", "P not proved: " + pc.reason)
+        with certify.working_precision():
+            return certify.negative_definite(certify_loops.theta_matrix(
+                ws.model.with_full_state(), pc.X, 1.0, 1.0))
+    return ws.memo(("thm1.theta_at_one",), compute)
 
 
 def _network_theta0(ws):

@@ -402,56 +402,5 @@ def h2_series(ws, graph, protocol="full"):
     return series
 
 
-def almost_case(ws, graph, series, structural=None, skipped=()):
-    """The verdict of 'tends to 0' on one graph: the limit decision on the ladder's series
-    (verify.tail.decide_limit) and, where the structure gives it, the limit system's
-    coefficient c (H2 = (c + o(1)) rho^-1/2, so the norm tends to 0). Violated when the
-    series has a positive limit; holds when both routes say it tends to 0."""
-    decision = tail.decide_limit(series)
-    verdict = {"holds": Verdict.HOLDS, "violated": Verdict.VIOLATED}.get(
-        decision["verdict"], Verdict.INCONCLUSIVE)
-    reason = decision["argument"]
-    if skipped:
-        reason += (f"; {len(skipped)} rung(s) of the ladder could not be computed (first, rho = "
-                   f"{skipped[0]['rho']:g}: {skipped[0]['reason']})")
-    if structural is not None and verdict is Verdict.HOLDS:
-        reason += f"; structure: H2 = ({structural:.6g} + o(1)) rho^-1/2 ({STRUCTURAL_ARGUMENT})"
-    fit = decision.get("fit") or {}
-    top = series[-1] if series else (None, None)
-    return Case(graph.name, top[0], None, top[1], None, verdict,
-                extra={"decay_exponent": fit.get("exponent"), "limit": decision,
-                       "structural_coefficient": structural, "reason": reason})
-
-
-@claims.claim(
-    "thm1.almost",
-    ref="Theorem 1 (mainthm2) part 2: 'for any gamma > 0, the H2 norm from w to x_i - x_j is "
-        "less than gamma by choosing rho sufficiently large'",
-    statement="||T_{w(x_i - x_j)}||_H2 tends to 0 as rho grows.",
-    uses=("thm1.sync", "cond.imE_in_imB"))
-def thm1_almost(ws):
-    cases = []
-    for graph in ws.graphs:
-        failing = hypotheses(ws, graph, disturbance=True)
-        if failing:
-            cases.append(not_applicable_case(graph, None, failing))
-            continue
-        c = limit_coefficients(ws, graph)["xbar"]
-        cases.append(almost_case(ws, graph, h2_series(ws, graph), c))
-    res = result(
-        ws, "thm1.almost", cases, Rigor.NUMERICAL,
-        method="the limit of the time-scaled loop (H2 = (c + o(1)) rho^-1/2 with c the H2 "
-               "norm of the limit system) and, independently, Aitken's extrapolation and the "
-               "decay exponent of the H2 norms on the ladder 1..1e6",
-        coverage=f"{len(ws.graphs)} graph(s): rho -> infinity by the limit system; the "
-                 "ladder 1..1e6 as the numerical check",
-        holds_reason="the H2 norm tends to 0: " + ", ".join(
-            f"{c.graph}: ~rho^-{c.extra['decay_exponent']:.3g}" for c in cases
-            if c.extra.get("decay_exponent")),
-        details={"fits": {c.graph: c.extra.get("limit") for c in cases},
-                 "searched_beyond": searched_beyond(ws)})
-    return res
-
-
-__all__ = ["t3_case", "w2_case", "loop_h2", "bound_M_pair", "h2_series", "almost_case",
+__all__ = ["t3_case", "w2_case", "loop_h2", "bound_M_pair", "h2_series",
            "limit_coefficients", "FINAL_BOUND_REL_ERROR"]

@@ -17,7 +17,6 @@ from proofs.cases import (NETWORK_SIZE_MAX_N, SEARCH_RHO, all_corrected_hold, bo
                           tail_coverage, tail_summary, tail_verdict_cases)
 from proofs import bound_proofs
 from proofs.cases import argument_from
-from proofs.theorem1_h2 import almost_case
 from proofs.theorem2 import (FACTORIZATION_FACTOR, FACTORIZATION_S, HINF_AGREEMENT,
                              NORM_REL_ERROR, _failure_case, _hyp_not_applicable, _hypotheses,
                              _res, _specs, _worst_ratio, agent, hinf_scaled, loop_h2,
@@ -357,35 +356,3 @@ def auto_series(ws, graph):
         except VerifyError as exc:
             skipped.append({"rho": rho, "reason": str(exc)})
     return series, skipped
-
-
-@claims.claim(
-    "thm2.almost",
-    ref="Theorem 2 (mainthm4) part 2: 'for any gamma > 0, the H2 norm from w to x_i - x_j is "
-        "less than gamma by choosing rho sufficiently large'",
-    statement="||T_{w(x_i - x_j)}||_H2 of Protocol 2 tends to 0 as rho grows (delta = auto).",
-    uses=("thm2.sync",))
-def thm2_almost(ws):
-    cases, fits = [], {}
-    for graph in ws.graphs:
-        failing = _hypotheses(ws, graph, disturbance=True)
-        if failing:
-            cases.append(_hyp_not_applicable(graph, None, "auto", failing))
-            continue
-        series, skipped = auto_series(ws, graph)
-        case = almost_case(ws, graph, series, skipped=skipped)
-        case.extra["skipped"] = skipped
-        fits[graph.name] = case.extra["limit"]
-        cases.append(case)
-    return _res(
-        ws, "thm2.almost", cases, Rigor.NUMERICAL,
-        method="H2 norms of x-bar (as in thm2.bound_W) on the ladder 1..1e6 at delta = auto: "
-               "Aitken's extrapolation of the limit (twice, on overlapping triples) and the "
-               "decay exponent with its error bar (verify.tail.decide_limit)",
-        coverage=f"{len(ws.graphs)} graph(s): the limit extrapolated from the ladder "
-                 f"1..{SEARCH_RHO[-1]:g} at delta = auto (no structural limit is derived for "
-                 "Protocol 2)",
-        holds_reason="the H2 norm tends to 0: " + ", ".join(
-            f"{c.graph}: ~rho^-{c.extra['decay_exponent']:.3g}" for c in cases
-            if c.extra.get("decay_exponent")),
-        details={"fits": fits, "searched_beyond": searched_beyond(ws)})

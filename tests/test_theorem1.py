@@ -161,18 +161,29 @@ def test_almost_decays_like_rho_to_minus_half(ws):
                                                    rel=1e-4)
 
 
-def test_almost_is_violated_outside_its_hypotheses():
-    """Negative control: E = e1 on the paper's model is outside im B = span e3; with the
-    hypothesis gate bypassed, the claim's decision sees the plateau and says violated."""
+def test_almost_is_violated_outside_its_hypotheses_only_by_a_proved_lower_bound():
+    """Negative control: E = e1 on the paper's model is outside im B = span e3. With the
+    hypothesis gate bypassed, the plateau the ladder sees decides nothing by itself; the proved
+    lower bound, uniform in rho and the protocol, makes the decision violated."""
+    from proofs.almost import almost_case
+    from verify import certify_lower
+
     paper = builtin_model("paper")
     model = make_model(paper.A, paper.B, paper.C, [[1.0], [0.0], [0.0]])
     w = Workspace(Selection(model, [builtin_graph("paper-N3")], default_cases([4.0], 0.0004)))
     gated = {r.claim.id: r for r in claims.run_claims(claims.select(["thm1.almost"]), w)}
     assert gated["thm1.almost"].verdict is Verdict.NOT_APPLICABLE
     series = theorem1_h2.h2_series(w, w.graphs[0])
-    case = theorem1_h2.almost_case(w, w.graphs[0], series)
-    assert case.verdict is Verdict.VIOLATED, case.extra["reason"]
-    assert case.extra["limit"]["limit"] > 0
+    # the series alone (no argument, no bound): a plateau is not a violation
+    alone = almost_case(w.graphs[0], series)
+    assert alone.verdict is Verdict.INCONCLUSIVE, alone.extra["reason"]
+    assert alone.extra["limit"]["verdict"] == "violated"      # Aitken sees a plateau
+    lower = certify_lower.h2_lower_bound(model, 3)
+    assert lower["proved"] and lower["value"] > 1.0
+    # second way: every H2 on the ladder is above the proved bound
+    assert all(v >= lower["value"] for _, v in series)
+    case = almost_case(w.graphs[0], series, lower=lower)
+    assert case.verdict is Verdict.VIOLATED and case.extra["proof"]["proved"]
     # and summarized as the claim does (lhs without rhs): violated, not an internal error
     from proofs.cases import result as summarize
     almost = summarize(w, "thm1.almost", [case], claims.Rigor.NUMERICAL, "m", "c", "ok")

@@ -331,11 +331,20 @@ def test_almost_decays_like_rho_to_minus_one_half(ws):
     case, = res.cases
     assert case.extra["decay_exponent"] == pytest.approx(0.5, abs=0.02)
     assert case.extra["limit"]["verdict"] == "holds"
-    # negative control: the same series on top of a plateau (1000 times its last value,
-    # so flat to 1 % over the last decade) must come out violated
+    assert case.extra["corrected_argument"]["proved"] and case.extra["proof"]["proved"]
+    # negative control: the same series on top of a plateau (1000 times its last value, flat
+    # to 1 % over the last decade) contradicts the proved bound K / sqrt(rho) at the top of
+    # the ladder: the toolkit contradicts itself, inconclusive (never a violation from a
+    # finite series)
+    from proofs.almost import almost_case
+
     series = theorem2_h2.auto_series(ws, ws.graphs[0])[0]
     flat = [(r, v + 1000 * series[-1][1]) for r, v in series]
-    assert theorem2_h2.almost_case(ws, ws.graphs[0], flat).verdict is Verdict.VIOLATED
+    argument = case.extra["corrected_argument"]
+    contradicted = almost_case(ws.graphs[0], flat, argument, protocol="partial")
+    assert contradicted.verdict is Verdict.INCONCLUSIVE
+    assert "disagree" in contradicted.extra["reason"] or "contradicts" in \
+        contradicted.extra["reason"]
 
 
 # ---------------------------------------------------------------------- not applicable, models
