@@ -301,7 +301,8 @@ def tweinf_proof(ws, graph, case):
     m = ws.model
     with certify.working_precision():
         d = arb(float(case.delta))
-        Ao = (certify.ball_matrix(m.A) - Q.X * certify.ball_matrix(m.C.T @ m.C) * (1 / (d * d)))
+        Cb = certify.ball_matrix(m.C)   # C'C formed in ball arithmetic from the exact C
+        Ao = certify.ball_matrix(m.A) - Q.X * (Cb.transpose() * Cb) * (1 / (d * d))
         go = certify_norms.hinf_enclosure(Ao, m.E, np.eye(m.n), ws.tol, balance=True)
         if not go.proved:
             return mark_proof(case, False, "||G_o||_Hinf not enclosed: " + go.reason)

@@ -40,7 +40,8 @@ import scipy.linalg as sla
 from verify.errors import ProofLimit
 
 __all__ = ["Definiteness", "positive_definite", "negative_definite", "lambda_max_enclosure",
-           "lambda_min_enclosure", "ball_matrix", "ball_kron", "mid_rad", "upper_float", "lower_float", "working_precision",
+           "lambda_min_enclosure", "ball_matrix", "ball_kron", "mid_rad", "upper_float",
+           "lower_float", "working_precision", "powers_of_two",
            "PRECISION", "BALL_LDL_MAX"]
 
 #: Bits of the ball arithmetic (float64 data are exact at any precision; this only sets how
@@ -84,6 +85,18 @@ def ball_matrix(M, rad=None):
     R = np.asarray(rad, float)
     return arb_mat([[arb(float(m), float(r)) for m, r in zip(mr, rr)]
                     for mr, rr in zip(M, R)])
+
+
+def powers_of_two(t):
+    """``t`` as a float array, every entry checked to be a power of two (a balancing scale:
+    division and multiplication by it are exact, which the proofs that undo a balancing
+    assume); raises ProofLimit otherwise."""
+    t = np.asarray(t, float)
+    mantissa, _ = np.frexp(t)
+    if not (np.isfinite(t).all() and (t > 0).all() and (mantissa == 0.5).all()):
+        raise ProofLimit("a balancing scale is not a power of two: the scaled matrices would "
+                         "not be exact")
+    return t
 
 
 def upper_float(x):

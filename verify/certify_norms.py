@@ -179,8 +179,9 @@ def gramian_enclosure(A, B, tol=None, candidate=None):
             W = None
         if not cert.certified:
             return failed("no float Hurwitz certificate: " + cert.reason)
-        t = np.asarray(cert.scaling if cert.scaling is not None else np.ones(len(cert.Y)), float)
-        tt = np.outer(t, t)
+        t = certify.powers_of_two(cert.scaling if cert.scaling is not None
+                                  else np.ones(len(cert.Y)))
+        tt = np.outer(t, t)   # products of powers of two: exact
         if W is None:
             Wb, _ = refined_lyapunov(Am / t[:, None] * t[None, :], (Bm / t[:, None]) @
                                      (Bm / t[:, None]).T)
@@ -362,7 +363,7 @@ def hinf_enclosure(A, B, C, tol=None, balance=False):
         return _failed(f"no float H-infinity norm: {exc}")
     # the Riccati equation of the certificate is solved for G / k with k a power of two near
     # the norm (exact), so that its gamma is near 1 whatever the norm's size
-    k = norms.pow2(h.upper)
+    k = float(certify.powers_of_two([norms.pow2(h.upper)])[0])
     with certify.working_precision():
         Ck = _ball(C) * (1 / k) if not isinstance(C, np.ndarray) else np.asarray(C, float) / k
     gamma, _, reason = hinf_upper(A, B, Ck, h.upper / k)
@@ -381,7 +382,8 @@ def _balanced(A, B, C):
         if not np.isfinite(mid).all():
             return A, B, C
         _, (t, _) = sla.matrix_balance(mid, permute=False, separate=True)
-        T, Ti = _diag(t), _diag(1.0 / np.asarray(t, float))
+        t = certify.powers_of_two(t)            # so that 1 / t is exact and T^-1 T = I
+        T, Ti = _diag(t), _diag(1.0 / t)
         return Ti * _ball(A) * T, Ti * _ball(B), _ball(C) * T
 
 
