@@ -165,16 +165,27 @@ def test_a_claim_gated_by_an_inconclusive_use_is_not_certified(monkeypatch):
     assert "withdrawn" in v0.details["certification"]
 
 
-def test_a_robustly_stable_agent_gets_the_graph_free_argument_proved():
-    # cond.closed_lhp is decided in floating point for a damped oscillator (no eigenvalue
-    # near the axis); A proved Hurwitz in ball arithmetic covers Re mu <= 0 instead
+def test_a_robustly_stable_agent_gets_the_graph_free_argument_proved(monkeypatch):
+    """cond.closed_lhp is decided exactly for a damped oscillator; above the exact size limit
+    (forced here) it is decided in floating point, a numerical hypothesis, and A proved
+    Hurwitz in ball arithmetic covers Re mu <= 0 for the argument instead (the claim itself
+    is then numerical: it rests on a hypothesis decided in floating point)."""
     from conftest import make_model
+    from verify import conditions
 
     model = make_model([[0.0, 1.0], [-1.0, -0.5]], [[0.0], [1.0]])
     res = _run(_workspace(model, rhos=(4.0,)), ("thm1.hurwitz_T2",))["thm1.hurwitz_T2"]
     assert res.rigor is Rigor.CERTIFIED
+    assert "decided exactly" in res.details["certification"]["argument"]["reason"]
+    monkeypatch.setattr(conditions, "EXACT_SPECTRUM_MAX_ORDER", 1)
+    conditions._cached.cache_clear()
+    try:
+        res = _run(_workspace(model, rhos=(4.0,)), ("thm1.hurwitz_T2",))["thm1.hurwitz_T2"]
+    finally:
+        conditions._cached.cache_clear()
     assert "A proved Hurwitz in ball arithmetic" in res.details["certification"]["argument"][
         "reason"]
+    assert res.rigor is Rigor.NUMERICAL and "cond.closed_lhp" in res.reason
 
 
 @pytest.mark.parametrize("flag, text", [("--rho", "1e300"), ("--rho", "4,1e-120"),
