@@ -167,6 +167,15 @@ def _result(ws, cid, cases, protocol, argument):
             f"{c.graph}: {c.extra['reason']}" for c in cases if c.verdict is Verdict.HOLDS),
         details={"fits": {c.graph: c.extra.get("limit") for c in cases},
                  "searched_beyond": searched_beyond(ws)})
+    res.tolerance.update(almost={"crossover_factors": list(CROSSOVER_FACTORS),
+                                 "crossover_decay": CROSSOVER_DECAY,
+                                 "extend_rho_max": EXTEND_RHO_MAX[protocol],
+                                 "contradiction_rel": CONTRADICTION_REL},
+                         tail=tail.constants())
+    if protocol == "partial":
+        from proofs.theorem2 import TOLERANCES
+
+        res.tolerance["theorem2"] = TOLERANCES
     if res.verdict is Verdict.HOLDS and len(cases) > 1:
         res.reason = "the H2 norm tends to 0 on every graph: " + "; ".join(
             f"{c.graph}: H2 <= {c.extra['corrected_argument']['K']:.6g} / sqrt(rho)"

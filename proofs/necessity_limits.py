@@ -530,7 +530,7 @@ def nec_imE_in_imB(ws):
                     "reason": f"h2 of {model.name}: {_fmt_list(h2w)}; of the control "
                               f"{control.name}: {_fmt_list(h2c)}"})
     if proved:
-        reason = (f"for every protocol of the form (protoco1) and every rho: "
+        reason = (f"general argument (any protocol of the form (protoco1), every rho): "
                   f"{lower['reason']}; cross-check, the paper's Protocol 1 on {graph.name}: "
                   f"H2 = {_fmt_list(h2w)} at rho = {list(H2_RHOS)}, each above the bound"
                   + ("" if consistent else " (NOT: the float values contradict the bound)"))

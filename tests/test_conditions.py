@@ -258,7 +258,8 @@ def test_necessity_claims_hold_on_the_default_selection(default_results):
         assert result.verdict is Verdict.HOLDS, (cid, result.reason)
         assert result.claim.uses == ()
         assert "only if" in result.claim.ref
-    general = {"nec.stabilizable", "nec.detectable", "nec.spanning_tree", "nec.closed_lhp"}
+    general = {"nec.stabilizable", "nec.detectable", "nec.spanning_tree", "nec.closed_lhp",
+               "nec.imE_in_imB"}
     for cid, result in default_results.items():
         basis = result.details["basis"]
         if cid in general:
