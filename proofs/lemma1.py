@@ -477,8 +477,9 @@ def _holds_text(params, mt_sum, nu_sum):
     applicable = nu_sum["graphs"] - nu_sum["not_applicable"]
     skipped = (f" ({nu_sum['not_applicable']} graph(s) without a spanning tree not applicable)"
                if nu_sum["not_applicable"] else "")
-    return (f"identity proved symbolically for N={params.identity_min_n}.."
-            f"{params.identity_max_n}; det(L-bar) > 0 exactly on the {mt_sum['with_tree']:,} "
+    return (f"the similarity proved for every N (block algebra of symbolic size), the identity "
+            f"over ZZ[a_ij] for N={params.identity_min_n}..{params.identity_max_n}; det(L-bar) > 0 "
+            f"exactly on the {mt_sum['with_tree']:,} "
             f"of {mt_sum['graphs']:,} digraphs on 2..{params.sweep_max_n} nodes with a spanning "
             f"tree (0 on the other {mt_sum['without_tree']:,}); exact similarity and "
             f"det(L-bar) != 0 on all {applicable} applicable graph(s){skipped}, float spectra "

@@ -301,8 +301,12 @@ def _conclude(deltas, pieces, count, orders, rho_hi):
                             "lowest coefficient may be a ball around 0)", count, undecided,
                             orders)
     a, b, _ = max(unstable, key=lambda p: p[1])
-    rho_w = (a + b) / 2 if a > 0 else b / 2
-    witness = _witness(deltas, rho_w)
+    # a witness well inside the unstable range where there is one (half the boundary), else
+    # inside the rightmost piece proved unstable
+    rho_w, witness = b / 2, _witness(deltas, b / 2)
+    if witness is None:
+        rho_w = (a + b) / 2 if a > 0 else b / 2
+        witness = _witness(deltas, rho_w)
     if witness is None:  # cannot happen: the whole piece is proved negative for some q_k
         return GainBoundary(False, None, None, None, "the witness point was not proved "
                             "unstable", count, undecided, orders)
