@@ -224,7 +224,7 @@ def results_document(results, selection, command, started=None):
     """The ``verify.results/1`` document of a run. Each claim records in its ``tolerance``
     the key ``reproduce`` (``{"relative", "absolute"}``: what ``verify reproduce`` compares
     its numbers within; see :mod:`verify.reproduce`) unless the claim set its own."""
-    from verify.reproduce import with_reproduce_tolerance
+    from verify.reproduce_compare import with_reproduce_tolerance
 
     return {"schema": RESULTS_SCHEMA, "schema_revision": RESULTS_REVISION,
             "provenance": provenance(command, selection.seed, started),
