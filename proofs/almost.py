@@ -70,7 +70,9 @@ def _cross_check(series, argument, limit, extend, protocol):
     crossover: (agrees or None, text, record)."""
     decision = tail.decide_limit(series)
     record = {"ladder": decision}
-    if decision["verdict"] == "holds" or not series:
+    if not series:
+        return None, "no rung of the ladder could be computed", record
+    if decision["verdict"] == "holds":
         return True, "the ladder agrees (" + decision["argument"] + ")", record
     top_rho, last = series[-1]
     c = limit if limit else (argument or {}).get("K")

@@ -82,7 +82,8 @@ def certify_bound_result(res, cases, argument=None):
             "cases": len(counted)}
     if witnesses:
         def ratio(c):
-            return c.lhs_enclosure[0] / c.rhs_enclosure[1]
+            return c.lhs_enclosure[0] / c.rhs_enclosure[1] if c.rhs_enclosure[1] > 0 \
+                else float("inf")
 
         def entry(c):
             return {"graph": c.graph, "rho": c.rho, "delta": c.delta,

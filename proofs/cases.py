@@ -54,11 +54,22 @@ def result(ws, cid, cases, rigor, method, coverage, holds_reason, margin_kind="r
     return res
 
 
+def ratio(lhs, rhs):
+    """lhs / rhs, with 0 / 0 = 0 (both sides vanish: no disturbance) and x / 0 = inf."""
+    if rhs:
+        return lhs / rhs
+    return 0.0 if lhs == 0 else float("inf")
+
+
 def bound_case(graph, rho, lhs, rhs, rhs_error=0.0, extra=None):
     """A case lhs < rhs where lhs is an enclosure (value, lower, upper): holds when
-    upper < rhs - rhs_error, violated when lower > rhs + rhs_error."""
+    upper < rhs - rhs_error, violated when lower > rhs + rhs_error. Both sides exactly 0
+    (E = 0: no disturbance reaches the output, and the bound's constant vanishes) holds: the
+    paper's strict '<' then comes from a Lyapunov inequality that is an equality, void."""
     value, lo, hi = lhs
-    if hi < rhs - rhs_error:
+    if hi == 0 and rhs == 0 and rhs_error == 0:
+        verdict = Verdict.HOLDS
+    elif hi < rhs - rhs_error:
         verdict = Verdict.HOLDS
     elif lo > rhs + rhs_error:
         verdict = Verdict.VIOLATED
@@ -127,9 +138,9 @@ def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=N
     for c, upper in ((case, h2.upper), (pair, hi)):
         c.extra.update({name: constant, "corrected_bound": corrected,
                         "corrected_holds": corrected_verdict(upper, corrected),
-                        "ratio": c.lhs / rhs,
+                        "ratio": ratio(c.lhs, rhs),
                         "reason": f"{c.extra['output']}: H2 {c.lhs:.4g} vs {name}/rho "
-                                  f"{rhs:.4g} (ratio {c.lhs / rhs:.3g})"})
+                                  f"{rhs:.4g} (ratio {ratio(c.lhs, rhs):.3g})"})
     return case, pair
 
 

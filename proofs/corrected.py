@@ -43,6 +43,9 @@ from verify.errors import VerifyError
 
 __all__ = ["corrected_argument", "corrected_result", "CONSTANT_KEY", "ARGUMENT"]
 
+#: The claims whose steps the argument repeats (checked against this run's verdicts).
+STEPS = {"full": ("thm1.theta0", "thm1.theta", "thm1.W2"),
+         "partial": ("thm1.theta0", "thm1.theta", "thm1.W2", "thm2.V0", "thm2.tweinf")}
 #: The constant of each protocol's corrected bound in verify.bounds.constants.
 CONSTANT_KEY = {"full": "M_corrected", "partial": "W_corrected"}
 ARGUMENT = {
@@ -75,8 +78,24 @@ def corrected_argument(ws, graph, protocol):
         ``missing`` (the pieces not proved); or ``K`` None with the reason when not even the
         float constants can be had (N beyond the dense W2, say).
     """
-    return ws.memo(("corrected_argument", graph.key, protocol),
+    base = ws.memo(("corrected_argument", graph.key, protocol),
                    lambda: _argument(ws, graph, protocol))
+    return _checked_against_the_run(ws, base, protocol)
+
+
+def _checked_against_the_run(ws, argument, protocol):
+    """The argument as this run's own verdicts on its steps allow (checked at each call, not
+    memoized: the steps may be decided after the argument was first computed): a proof never
+    rests on a step the same run calls undecided."""
+    done = getattr(ws, "results", None) or {}
+    against = [f"{cid} ({done[cid].verdict.value} in this run)" for cid in STEPS[protocol]
+               if cid in done and done[cid].verdict is not Verdict.HOLDS]
+    if not against or not argument["proved"]:
+        return argument
+    out = dict(argument, proved=False, K=argument["K_float"],
+               missing=argument["missing"] + against)
+    out["reason"] = f"{argument['reason']}; not proved: it repeats {', '.join(against)}"
+    return out
 
 
 def _argument(ws, graph, protocol):

@@ -60,9 +60,16 @@ def _definiteness_case(sol, label, graph=None, rho=None, delta=None):
                   f"{sol.certificate.reason}"})
 
 
+#: The enumeration of every real symmetric solution (C(2n, n) subspaces) stops at this order.
+ENUMERATION_MAX_ORDER = 6
+
+
 def _uniqueness(a, G, q, mp_args=None):
-    """(number of real symmetric solutions, number positive definite, complete?)."""
-    sols, complete = riccati.all_symmetric_solutions(a, G, q)
+    """(number of real symmetric solutions, number positive definite, complete?); (None,
+    None, False) beyond ENUMERATION_MAX_ORDER, where no enumeration is run."""
+    if a.shape[0] > ENUMERATION_MAX_ORDER:
+        return None, None, False
+    sols, complete = riccati.all_symmetric_solutions(a, G, q, ENUMERATION_MAX_ORDER)
     if not complete and mp_args is not None:
         sols, complete = riccati_mp.all_symmetric_solutions_mp(*mp_args)
     pd = [s for s in sols if np.linalg.eigvalsh(s)[0] > 0]
@@ -245,7 +252,8 @@ def _delta_path(model, rho, delta, dmax):
     return (lambda d: riccati.care_data_Q(model, rho, d)), params
 
 
-def _apply_extra_checks(case, count, pd, complete, cas, unique_below=None, existential=False):
+def _apply_extra_checks(case, count, pd, complete, cas, unique_below=None, existential=False,
+                        by_theorem=False):
     """Uniqueness and the casadi agreement on a case whose definiteness holds.
 
     For (arespecial3) the paper's claim is existential (``existential``: "there exists delta
@@ -258,7 +266,17 @@ def _apply_extra_checks(case, count, pd, complete, cas, unique_below=None, exist
                        "enumeration_complete": complete, "casadi": cas})
     if case.verdict is not Verdict.HOLDS:
         return case
-    if not complete:
+    if by_theorem and count is None:
+        # (arespecial): uniqueness is a theorem (P_UNIQUENESS); the enumeration, a cross-check,
+        # is not run at this size
+        case.extra["reason"] += (f"; unique by the theorem (the enumeration of all solutions, a "
+                                 f"cross-check, runs for n <= {ENUMERATION_MAX_ORDER} only)")
+        return case
+    if count is None:
+        case.verdict = Verdict.INCONCLUSIVE
+        case.extra["reason"] = (f"uniqueness undecided: the enumeration of all solutions runs "
+                                f"for n <= {ENUMERATION_MAX_ORDER} only")
+    elif not complete:
         case.verdict = Verdict.INCONCLUSIVE
         case.extra["reason"] = "uniqueness undecided: the Hamiltonian's eigenvalues are not " \
                                "separated in the working precision"
@@ -322,7 +340,7 @@ def are_P(ws):
     a, G, q = riccati.care_data_P(ws.model)
     count, pd, complete = _uniqueness(a, G, q)
     cas = _casadi_check(a, G, q, sol.X) if ws.model.n <= 8 else None
-    _apply_extra_checks(case, count, pd, complete, cas)
+    _apply_extra_checks(case, count, pd, complete, cas, by_theorem=True)
     proof = ws.P_certified()
     case.extra["enclosure"] = proof.summary()
     case.extra["proved_count"] = certify_riccati.solution_count(
@@ -467,6 +485,22 @@ def _decay_fit(cases):
             "rho_range": [pts[0][0], pts[-1][0]]}
 
 
+def _q_holds_reason(cases):
+    """What the holding cases show: unique at their own delta, or only at a smaller one."""
+    counted = [c for c in cases if c.verdict is Verdict.HOLDS]
+    several = [c for c in counted if c.extra.get("positive_definite_solutions") not in (None, 1)]
+    head = ("every case has a positive definite solution, definite beyond its error bound, with "
+            "A - delta^-2 Q C'C certified Hurwitz")
+    if not several:
+        return head + "; it is the only positive definite solution at the case's delta"
+    first = several[0]
+    return (f"{head}; unique at the case's delta on {len(counted) - len(several)} of "
+            f"{len(counted)} case(s); on the others ({len(several)}, first rho = {first.rho:g}, "
+            f"delta = {first.delta:.3g}: {first.extra['positive_definite_solutions']} positive "
+            "definite solutions) it is unique at a smaller delta, which is what the paper claims "
+            "(the protocol uses the stabilizing one)")
+
+
 @claims.claim(
     "are.Q",
     ref="(arespecial3), Protocol 2",
@@ -502,8 +536,7 @@ def are_Q(ws):
                   "(cond.min_phase_left_invertible) through the cited H2 almost disturbance "
                   "decoupling results [saberi-lin-stoorvogel]") if cases else "no case",
         tol=ws.tol,
-        holds_reason="every case has exactly one positive definite solution, definite beyond "
-                     "its error bound, with A - delta^-2 Q C'C certified Hurwitz",
+        holds_reason=_q_holds_reason(cases),
         details=details)
     # "for every rho >= 1 there is delta": the cases are proved; other rho rest on the cited
     # existence result, which the coverage names (no computation here reaches them)

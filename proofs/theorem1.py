@@ -199,7 +199,7 @@ def _rho_range_witness_case(gain):
         "not a step of Theorem 1's proof, so outside the theorem's verdict",
     statement="Without disturbance, Protocol 1 synchronizes for every rho > 0 (the Remark), "
               "beyond Theorem 1's rho >= 1.",
-    uses=("thm1.sync", "thm1.hurwitz_A_rhoBBP", "cond.closed_lhp"))
+    uses=("thm1.hurwitz_A_rhoBBP", "thm1.hurwitz_T2", "cond.closed_lhp"))
 def thm1_rho_range(ws):
     """The set of rho > 0 with synchronization: graph-free, A - rho BB'P must be Hurwitz
     (I kron A - rho L-bar kron I is, for every rho > 0, by the graph-free argument), which the
@@ -230,13 +230,11 @@ def thm1_rho_range(ws):
                "lq_gain_margin": "A - rho BB'P is Hurwitz for every rho > 1/2 "
                                  "((A - rho BB'P)'P + P(A - rho BB'P) = -I - (2 rho - 1) PBB'P)"}
     if rho_star:
-        enclosure = (f" (proved in [{gain.rho_star[0]:.10g}, {gain.rho_star[1]:.10g}])"
-                     if gain is not None and gain.decided else "")
-        details["corrected_statement"] = (
-            f"without disturbance Protocol 1 synchronizes exactly for rho > rho* = "
-            f"{rho_star:.6g}{enclosure} (the smallest rho with A - rho BB'P Hurwitz for every "
-            "larger rho; rho* <= 1/2 always)")
-        details["closed_form_guess"] = _closed_form(rho_star)
+        details["corrected_statement"] = _corrected_range(gain, rho_star)
+        guess = _closed_form(rho_star)
+        if gain is None or not gain.decided or gain.rho_star[0] <= guess["value"] <= \
+                gain.rho_star[1]:
+            details["closed_form_guess"] = guess
     applicable = any(not _hypotheses(ws, g) for g in ws.graphs)
     if applicable and gain is not None and gain.decided and gain.witness_rho is not None:
         cases.append(_rho_range_witness_case(gain))
@@ -252,6 +250,28 @@ def thm1_rho_range(ws):
         holds_reason="every rho of the grid synchronizes", margin_kind="absolute",
         details=details)
     return _decide_rho_range(ws, result, gain, applicable, rho_float)
+
+
+def _corrected_range(gain, rho_star):
+    """Where Protocol 1 synchronizes without disturbance: the proof's regions of (0, 1]
+    proved Hurwitz (there may be more than one interval) and every rho >= 1, else (no proof)
+    rho > rho* in floating point."""
+    if gain is None or not gain.decided:
+        return (f"without disturbance Protocol 1 synchronizes for rho > rho* = {rho_star:.6g} "
+                "(floating point), and not just below rho*")
+    parts = [[a, b] for a, b, kind in gain.regions if kind == "hurwitz"]
+    if parts and parts[-1][1] == certify_gain.RHO_HI:
+        parts[-1][1] = np.inf                       # joined to every rho >= 1
+    else:
+        parts.append([certify_gain.RHO_HI, np.inf])
+    text = " U ".join(f"({a:.10g}, {'infinity' if b == np.inf else format(b, '.10g')}"
+                      f"{')' if b == np.inf else ']'}" for a, b in parts)
+    lo, hi = gain.rho_star
+    return (f"without disturbance Protocol 1 synchronizes exactly for rho in {text} (proved; "
+            f"rho* in [{lo:.10g}, {hi:.10g}]" + (", the crossings between the intervals "
+            "enclosed to the pieces in details.gain_proof.regions" if len(parts) > 1 else "")
+            + "), and for no other rho > 0" + (" outside the undecided pieces" if gain.undecided
+                                               else ""))
 
 
 def _rho_star_value(gain, rho_float):
@@ -290,6 +310,9 @@ def _decide_rho_range(ws, result, gain, applicable, rho_float):
             "proved_cases": 1, "cases": 1,
             "witness": {"rho": gain.witness_rho, "hurwitz_determinant": gain.witness_delta},
             "rho_star_enclosure": [lo, hi]}
+        proved = [c for c in result.cases if c.graph == "every graph"]
+        if proved:
+            result.witness = proved[0].to_dict()     # the proved witness, not a float case
         return result
     argument = argument_from(ws, ("thm1.hurwitz_A_rhoBBP", "cond.closed_lhp"), (
         "every rho > 0: (0, 1] by the Hurwitz determinants (" + gain.reason + "), rho >= 1 by "
@@ -491,11 +514,13 @@ def _kronecker_bound_proof(graph, X):
     exact = None
     if Pi is not None:
         gram = Pi * Pi.T
+        # N I - Pi Pi' has the eigenvalues N - 1 (N - 2 times) and 0 (once): only 0 for N = 2
+        eigenvalues = set((N * sympy.eye(N - 1) - gram).eigenvals())
         exact = bool(gram == sympy.eye(N - 1) + sympy.ones(N - 1, N - 1)
-                     and max((N * sympy.eye(N - 1) - gram).eigenvals()) == N - 1
-                     and min((N * sympy.eye(N - 1) - gram).eigenvals()) == 0)
+                     and eigenvalues <= {0, N - 1} and 0 in eigenvalues)
     s = np.linalg.svd(X, compute_uv=False)
-    return {"Pi_Pi_T_equals_I_plus_11T_exact": exact if exact is not None else
+    return {"graph": graph.name,
+            "Pi_Pi_T_equals_I_plus_11T_exact": exact if exact is not None else
             "closed form (N > 12: not expanded)",
             "norm_Pi_squared": N,
             "X_singular_values": s.tolist(),
@@ -524,7 +549,8 @@ def _h2_lmi_cross_check(Acl, Bin, h2_gramian):
     if res.verdict_ok:
         out["h2_lmi"] = float(np.sqrt(max(res.value, 0.0)))
         out["h2_gramian"] = h2_gramian
-        out["relative_difference"] = abs(out["h2_lmi"] - h2_gramian) / h2_gramian
+        gap = abs(out["h2_lmi"] - h2_gramian)
+        out["relative_difference"] = gap / h2_gramian if h2_gramian > 0 else gap
     return out
 
 
@@ -573,9 +599,11 @@ def _theta_claim(ws, cid, which):
                    "at most I kron (the agent-size matrix) by the Kronecker bound, which is "
                    "proved negative definite for every rho >= 1")
     cases.extend(network)
-    if kron and not all(k["holds"] for k in kron):
-        cases.append(Case(None, None, None, None, None, Verdict.INCONCLUSIVE,
-                          extra={"reason": "the Kronecker bound's structural proof failed"}))
+    for k in kron or ():
+        if not k["holds"]:
+            cases.append(Case(k["graph"], None, None, None, None, Verdict.INCONCLUSIVE,
+                              extra={"reason": "the Kronecker bound's structural proof failed "
+                                               f"on {k['graph']}"}))
     bad_lmi = [k for k, v in lmi_checks.items() if not v["ok"]
                or v.get("relative_difference", 0) > 1e-4]
     if bad_lmi:

@@ -12,6 +12,7 @@ predicted and a witness evaluated past it (verify.tail).
 import numpy as np
 
 from proofs.cases import (FINAL_BOUND_REL_ERROR, SEARCH_RHO, all_corrected_hold, bound_case,
+                          ratio,
                           corrected_phrase,
                           decide_tails, drop_search_failures, final_bound_cases, fmt_exponent,
                           grid, hypotheses, largest_growth, not_applicable_case,
@@ -85,7 +86,8 @@ def t3_case(ws, graph, which, rho):
     case.extra["corrected_bound_squared"] = corrected
     case.extra["corrected_holds"] = bool((h2.upper * factor) ** 2 < corrected)
     case.extra["reason"] = (f"true {h2.value * factor:.4g} vs bound {rhs:.4g} (ratio "
-                            f"{h2.value * factor / rhs:.3g}); agent-size norm {h2.value:.4g}")
+                            f"{ratio(h2.value * factor, rhs):.3g}); agent-size norm "
+                            f"{h2.value:.4g}")
     return case
 
 
@@ -108,7 +110,8 @@ def _rate_argument():
 def _t3_structural(ws, graph, which):
     Bin, factor, C, K = _t3_parts(ws, graph, which)
     c = factor * asymptotics.agent_limit_coefficient(ws.model.B, ws.P().X, Bin)
-    return {"exponent": 0.5, "coefficient": c, "corrected_limit_ratio": c * c / K,
+    ratio = c * c / K if K > 0 else (0.0 if c == 0 else np.inf)
+    return {"exponent": 0.5, "coefficient": c, "corrected_limit_ratio": ratio,
             "argument": "the fast mode of A - rho BB'P on im B: h^2 = c^2 / rho + o(1/rho), "
                         "c^2 = tr(Z), K Z + Z K' = U'Bin Bin'U, K = RR'U'PU "
                         "(verify.asymptotics)"}
@@ -117,7 +120,8 @@ def _t3_structural(ws, graph, which):
 def _t3_result(ws, cid, which):
     cases, groups, structural = [], {}, {}
     for graph in ws.graphs:
-        failing = hypotheses(ws, graph, disturbance=True)
+        # ||T3^-1 (I kron B)|| has no E in it: im E in im B is a hypothesis of PiBX only
+        failing = hypotheses(ws, graph, disturbance=(which == "PiBX"))
         if failing:
             cases.append(not_applicable_case(graph, None, failing))
             continue

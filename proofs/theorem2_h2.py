@@ -16,7 +16,7 @@ from proofs.cases import (NETWORK_SIZE_MAX_N, SEARCH_RHO, all_corrected_hold, bo
                           largest_growth, output_case_at, output_key, searched_beyond,
                           tail_coverage, tail_summary, tail_verdict_cases)
 from proofs import bound_proofs
-from proofs.cases import argument_from
+from proofs.cases import argument_from, ratio
 from proofs.theorem2 import (FACTORIZATION_FACTOR, FACTORIZATION_S, HINF_AGREEMENT,
                              NORM_REL_ERROR, _failure_case, _hyp_not_applicable, _hypotheses,
                              _res, _specs, _worst_ratio, agent, hinf_scaled, loop_h2,
@@ -52,7 +52,7 @@ def tweinf_case(ws, graph, rho, spec, scale=1.0, network=True):
                              "sharper_bound_LbarPi_over_rho": s / rho})
     case.delta = delta
     case.extra["reason"] = (f"||T_we||_Hinf in [{lo:.6g}, {hi:.6g}] vs ||L-bar|| ||Pi|| / rho "
-                            f"= {rhs:.6g} (ratio {hi / rhs:.3g}); rho ||G_o||_Hinf = "
+                            f"= {rhs:.6g} (ratio {ratio(hi, rhs):.3g}); rho ||G_o||_Hinf = "
                             f"{rho * g.upper:.4g}")
     if network and graph.N - 1 <= NETWORK_SIZE_MAX_N:
         try:

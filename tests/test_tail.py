@@ -653,7 +653,7 @@ def test_limit_undefined_extrapolation_and_missing_fit():
     d = tail.decide_limit([(1, 1.0), (1e2, 0.1), (1e4, 0.01), (1e6, 0.001)])
     assert d["verdict"] == "inconclusive" and d["fit"] is None
     assert d["argument"].startswith("neither a positive limit nor decay to 0 is established")
-    assert d["argument"].endswith("decay fit None")
+    assert d["argument"].endswith("no decay fit")
 
 
 def _geometric_tail(limit_fraction, q, top=0.5):
@@ -728,7 +728,11 @@ def test_a_positive_limit_must_clear_the_spread():
     pts = [(10 ** 3.5, 1.0), (1e4, 1.0), (10 ** 4.5, 1.03), (1e5, 1.0601)]
     d = tail.decide_limit(pts)
     assert d["verdict"] == "inconclusive"
-    assert d["argument"].endswith(f"decay fit {tail.fit_power_law(pts).to_dict()}")
+    fit = tail.fit_power_law(pts)
+    assert d["argument"].endswith(f"decay exponent {fit.exponent:.3g} (error bar "
+                                  f"{fit.error:.2g}) over rho = {fit.window[0]:g}.."
+                                  f"{fit.window[1]:g}")
+    assert "{" not in d["argument"]                  # no raw dict in a reason
 
 
 def test_limit_band_edges(monkeypatch):

@@ -191,11 +191,18 @@ class GainBoundary:
     pieces: int = 0
     undecided: list = field(default_factory=list)
     orders: list = field(default_factory=list)
+    regions: list = field(default_factory=list)
+
+    def hurwitz_set(self):
+        """The rho in (0, RHO_HI] proved Hurwitz, as text: '(a, b] U (c, d]'."""
+        parts = [f"({a:.10g}, {b:.10g}]" for a, b, kind in self.regions if kind == "hurwitz"]
+        return " U ".join(parts) if parts else "no interval"
 
     def summary(self):
         return {"decided": self.decided, "rho_star_enclosure": self.rho_star,
                 "witness_rho": self.witness_rho, "witness_delta": self.witness_delta,
                 "reason": self.reason, "pieces": self.pieces,
+                "regions": [{"rho": [a, b], "kind": k} for a, b, k in self.regions],
                 "undecided_pieces": self.undecided[:5],
                 "vanishing_orders_at_0": self.orders,
                 "method": "Routh-Hurwitz determinants of det(sI - A + rho BB'P) as "
@@ -280,7 +287,20 @@ def prove_gain_boundary(A, B, P, rho_hi=RHO_HI, max_pieces=MAX_PIECES, rel_width
                 continue
             pieces.append((a, b, "undecided" if kind == "split" else kind))
         pieces.sort()
-        return _conclude(deltas, pieces, count, orders, rho_hi)
+        result = _conclude(deltas, pieces, count, orders, rho_hi)
+        result.regions = _regions(pieces)
+        return result
+
+
+def _regions(pieces):
+    """Consecutive pieces of one kind merged: [(a, b, kind)], in order."""
+    out = []
+    for a, b, kind in pieces:
+        if out and out[-1][2] == kind and out[-1][1] == a:
+            out[-1] = (out[-1][0], b, kind)
+        else:
+            out.append((a, b, kind))
+    return out
 
 
 def _conclude(deltas, pieces, count, orders, rho_hi):

@@ -396,8 +396,8 @@ def _scoped(result):
     witness) or a hypothesis decided exactly settles the statement; a holding proof covers
     the statement only where its check said so, else only its cases (fail-closed). A
     numerical result has no scope."""
-    if result.rigor is Rigor.NUMERICAL:
-        result.proof_scope = None
+    if result.rigor is Rigor.NUMERICAL or result.verdict is Verdict.INCONCLUSIVE:
+        result.proof_scope = None     # nothing is proved about an undecided claim
     elif result.proof_scope not in (STATEMENT, CASES):
         result.proof_scope = (STATEMENT if result.verdict in (Verdict.VIOLATED,
                                                               Verdict.NOT_APPLICABLE)
@@ -411,6 +411,26 @@ def rigor_label(result):
     if result.rigor is not Rigor.NUMERICAL and result.proof_scope == CASES:
         return f"{result.rigor.value} (cases)"
     return result.rigor.value
+
+
+def _proved_uses(result, done):
+    """A proof is a proof only when everything it uses is proved (leanblueprint): a holding
+    symbolic or certified result that uses a claim decided in floating point (hypotheses
+    aside, see _exact_hypotheses) is numerical, and says which use keeps it so. A proved
+    violation needs no proof of the steps it refutes."""
+    if result.verdict is not Verdict.HOLDS or result.rigor is Rigor.NUMERICAL:
+        return result
+    weak = [d for d in result.claim.uses if not d.startswith("cond.") and d in done
+            and done[d].rigor is Rigor.NUMERICAL]
+    if weak:
+        was = result.rigor.value
+        result.rigor, result.proof_scope = Rigor.NUMERICAL, None
+        names = ", ".join(weak)
+        result.details.setdefault("certification", {})["withdrawn"] = (
+            f"{was} on its own, but it uses {names}, decided in floating point only")
+        result.reason += f" ({was} on its own; numerical because it uses {names}, decided in " \
+                         "floating point only)"
+    return result
 
 
 def run_claims(claims, workspace, on_result=None, gate_hypotheses=True):
@@ -429,7 +449,8 @@ def run_claims(claims, workspace, on_result=None, gate_hypotheses=True):
         if failing is not None:
             result = _scoped(_not_applicable_result(c, *failing))
         else:
-            result = _scoped(_exact_hypotheses(_gate(_checked(c, workspace), done), done))
+            result = _scoped(_proved_uses(_exact_hypotheses(
+                _gate(_checked(c, workspace), done), done), done))
         done[c.id] = result
         if on_result:
             on_result(result)

@@ -58,7 +58,11 @@ class H2Result:
 
     @property
     def relative_error(self):
-        return (self.upper - self.lower) / (2 * self.value) if self.value > 0 else np.inf
+        if self.value > 0:
+            return (self.upper - self.lower) / (2 * self.value)
+        # a zero norm known exactly (a zero input or output: the enclosure is [0, 0]) has no
+        # error; a zero value with a wider enclosure has an unbounded relative one
+        return 0.0 if self.upper == self.lower == 0 else np.inf
 
     def summary(self):
         return {"value": self.value, "lower": self.lower, "upper": self.upper,

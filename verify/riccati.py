@@ -259,7 +259,9 @@ def _care_solution(a, b, q, r):
 
 def _postcheck(X, residual, scale, closed_loop, equation, method, params, tol):
     """Refuse a solution that is not symmetric-definite, accurate, and stabilizing."""
-    rel = float(np.linalg.norm(residual, 2) / scale)
+    res = float(np.linalg.norm(residual, 2))
+    # the terms' size (scale) is 0 only for the zero equation, solved exactly by X = 0
+    rel = res / scale if scale > 0 else (0.0 if res == 0 else np.inf)
     if not np.isfinite(X).all():
         raise SolverError(f"{equation} ({method}): the solution is not finite")
     if rel > tol.riccati_residual:

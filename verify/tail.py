@@ -408,7 +408,9 @@ def decide_limit(points):
             f"like rho^-{fit.exponent:.4g} (error bar {fit.error:.2g}, excluding 0) over "
             f"rho = {fit.window[0]:g}..{fit.window[1]:g}"))
     else:
+        shown = (f"decay exponent {fit.exponent:.3g} (error bar {fit.error:.2g}) over rho = "
+                 f"{fit.window[0]:g}..{fit.window[1]:g}" if fit else "no decay fit")
         out.update(verdict="inconclusive", argument=(
             f"neither a positive limit nor decay to 0 is established: Aitken's estimates "
-            f"{a1:.3g}, {a2:.3g}, decay fit {fit.to_dict() if fit else None}"))
+            f"{a1:.3g}, {a2:.3g}, {shown}"))
     return out
