@@ -6,12 +6,12 @@ A limit is never decided by a finite series. What decides here:
   rho >= 1 (proofs.corrected: K = M_c for Protocol 1, W_c for Protocol 2 at every admissible
   delta), so for every gamma > 0 each rho > (K / gamma)^2 gives H2 < gamma; certified when
   the argument's pieces are proved. Where K cannot be had (no W2 at this size), Protocol 1's
-  limit system: H2 = (c + o(1)) rho^-1/2 with c = ||G_0||_H2 finite (verify.asymptotics),
+  limit system: H2 = (c + o(1)) rho^-1/2 with c = ||G_0||_H2 finite (verify.claims.asymptotics),
   numerical.
-* **violated**: only a proved positive lower bound uniform in rho (verify.certify_lower: E
+* **violated**: only a proved positive lower bound uniform in rho (verify.certify.certify_lower: E
   outside im B leaves a part of x-bar that no input moves directly), never a plateau seen on
   a ladder.
-* the ladder (1 .. 1e6, Aitken's extrapolation and the decay exponent, verify.tail) is a
+* the ladder (1 .. 1e6, Aitken's extrapolation and the decay exponent, verify.claims.tail) is a
   cross-check: where it does not see the decay, it is extended past the crossover rho where
   c rho^-1/2 (or K rho^-1/2) meets the last value; a disagreement that remains is
   inconclusive, with both stated; a computed norm above a proved bound is inconclusive too
@@ -26,9 +26,11 @@ from proofs.cases import (mark_proof, not_applicable_case, hypotheses, argument_
                           certify_result, result, searched_beyond)
 from proofs.corrected import corrected_argument
 from proofs.theorem1_h2 import STRUCTURAL_ARGUMENT, h2_series, limit_coefficients, loop_h2
-from verify import certify_lower, claims, tail
+from verify.certify import certify_lower
+from verify import claims
+from verify.claims import tail
 from verify.claims import Case, Rigor, Verdict
-from verify.errors import VerifyError
+from verify.core.errors import VerifyError
 
 __all__ = ["almost_case", "CROSSOVER_FACTORS", "CROSSOVER_DECAY", "EXTEND_RHO_MAX"]
 

@@ -8,18 +8,20 @@ disagreed on the paper's example; if it does, the case says so). The claim is ``
 when it is violated and a violating case is proved (the witness), or when it holds, every
 case is proved and so is the argument for what no case reaches.
 
-The enclosures come from ``verify.certify_norms`` (H2 from a Gramian bounded in ball
-arithmetic), ``verify.certify_constants`` (M, W and their factors) and the enclosed P and
-Q_rho (``verify.certify_riccati``), so the loops are the paper's, not their float copies.
+The enclosures come from ``verify.certify.certify_norms`` (H2 from a Gramian bounded in ball
+arithmetic), ``verify.certify.certify_constants`` (M, W and their factors) and the enclosed P and
+Q_rho (``verify.certify.certify_riccati``), so the loops are the paper's, not their float copies.
 """
 
 import numpy as np
 
 from proofs.cases import mark_proof
-from verify import certify, certify_loops, certify_norms, workspace
+from verify import certify
+from verify.certify import certify_loops, certify_norms
+from verify.claims import workspace
 from verify.claims import Rigor, Verdict
-from verify.errors import VerifyError
-from verify.tolerances import DENSE_MAX_N
+from verify.core.errors import VerifyError
+from verify.core.tolerances import DENSE_MAX_N
 
 __all__ = ["decide_by_enclosures", "certify_bound_result", "t3_proof", "final_bound_proof",
            "scaled_enclosure"]
@@ -146,7 +148,7 @@ def t3_proof(ws, graph, which, case):
         if which == "PiBX":
             from flint import arb_mat
 
-            from verify.certify_constants import exact_X
+            from verify.certify.certify_constants import exact_X
 
             Bin = B * arb_mat(exact_X(model))
             k = arb(2 * (graph.N - 1))          # tr(Pi Pi') = tr(I + 11') over N - 1 rows

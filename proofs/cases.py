@@ -2,20 +2,22 @@
 inequality lhs < rhs with enclosures, and the tail decision of a bound claim.
 
 A bound "for every rho >= 1" is checked on the selection's rho >= 1 and the ladder
-``SEARCH_RHO`` (1 to 1e6 in half decades), and decided beyond them by verify.tail: the ladder
-is extended as far as the rate of the true norm needs to settle, and a witness is evaluated
+``SEARCH_RHO`` (1 to 1e6 in half decades), and decided beyond them by verify.claims.tail: the
+ladder is extended as far as the rate of the true norm needs to settle, and a witness is evaluated
 past a predicted crossing. Where the claims evaluate rho outside the user's selection they
 say so in ``details["searched_beyond"]`` (the table marks the row).
 """
 
-from verify import claims, conditions, tail
+from verify import claims
+from verify.numerics import conditions
+from verify.claims import tail
 from verify.claims import Case, Verdict
-from verify.tolerances import DENSE_MAX_N
+from verify.core.tolerances import DENSE_MAX_N
 
 # The base ladder of the bound claims: where the search starts, not where it stops.
 SEARCH_RHO = tail.ladder(1e6)
 # network-size checks (dense n(N-1) matrices) only up to this N; beyond it the norms and
-# Hurwitz certificates take the structured route (verify.kron_norms), other dense checks
+# Hurwitz certificates take the structured route (verify.structured.kron_norms), other dense checks
 # say that they were not run
 NETWORK_SIZE_MAX_N = DENSE_MAX_N
 # relative error of a bound's constant (sums and products of SVD 2-norms)
@@ -124,7 +126,7 @@ def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=N
     """The two cases of a final H2 bound (thm1.bound_M, thm2.bound_W): the stacked x-bar and
     the largest pairwise x_i - x_j (from the same Gramian), each against ``rhs`` and, as
     ``corrected_holds``, against the corrected bound."""
-    from verify.records import pairwise_max
+    from verify.claims.records import pairwise_max
 
     base = dict(extra or {})
     case = bound_case(graph.name, rho, (h2.value, h2.lower, h2.upper), rhs,

@@ -11,7 +11,8 @@ arithmetic on the stored data has rigor ``symbolic``. The numbers behind each de
 counts) are in the case's ``condition.data``.
 """
 
-from verify import claims, conditions
+from verify import claims
+from verify.numerics import conditions
 from verify.claims import Case, Result, Rigor, Verdict
 
 T1, T2 = "Theorem 1 (mainthm2)", "Theorem 2 (mainthm4)"

@@ -26,7 +26,7 @@ sqrt 2 sqrt(tr(P^-1) / rho) (||X|| + W2 ||B'P|| ||Pi|| (...)) <= K / sqrt(rho) f
 
 The argument is proved when its pieces are: P enclosed, M(1) < 0 on it (thm1.theta's and
 thm1.theta0's convexity in 1/rho), W2 proved for every rho >= 1, K enclosed from proved
-factors (verify.certify_constants), and, for Theorem 2, step (1) of V0 proved symbolically.
+factors (verify.certify.certify_constants), and, for Theorem 2, step (1) of V0 proved symbolically.
 Then K's upper end is a proved constant; otherwise the float constants (W2's sampled upper
 value) give K, numerical. The corrected theorems are the claims thm1.corrected and
 thm2.corrected, and thm1.almost / thm2.almost conclude "tends to 0" from them.
@@ -39,14 +39,14 @@ from proofs.cases import (SEARCH_RHO, final_bound_cases, grid, hypotheses, not_a
 from proofs.theorem1 import theta_at_one
 from verify import claims
 from verify.claims import STATEMENT, Case, Rigor, Verdict
-from verify.errors import VerifyError
+from verify.core.errors import VerifyError
 
 __all__ = ["corrected_argument", "corrected_result", "CONSTANT_KEY", "ARGUMENT"]
 
 #: The claims whose steps the argument repeats (checked against this run's verdicts).
 STEPS = {"full": ("thm1.theta0", "thm1.theta", "thm1.W2"),
          "partial": ("thm1.theta0", "thm1.theta", "thm1.W2", "thm2.V0", "thm2.tweinf")}
-#: The constant of each protocol's corrected bound in verify.bounds.constants.
+#: The constant of each protocol's corrected bound in verify.claims.bounds.constants.
 CONSTANT_KEY = {"full": "M_corrected", "partial": "W_corrected"}
 ARGUMENT = {
     "full": ("for every rho >= 1 and every pair: ||T_{w x-bar}||_H2 <= ||T3^-1 (Pi kron BX)||_H2"

@@ -32,10 +32,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from verify import claims, progress
-from verify import laplacian_exact as lx
+from verify import claims
+from verify.core import progress
+from verify.core.tolerances import EPS
+from verify.numerics import laplacian_exact as lx
+from verify.numerics import laplacian_float as lf
+from verify.numerics import laplacian_cache as lc
 from verify.claims import Case, Rigor, Verdict
-from verify.graph import builtin_graph
+from verify.systems.graph_families import builtin_graph
 
 #: The symbolic similarity and maps are proved for N = IDENTITY_MIN_N..IDENTITY_MAX_N
 #: (about 4 s in all at 24; 1 s at N = 30 alone, the ring has N (N - 1) generators).
@@ -81,7 +85,7 @@ FLOAT_NOTE = (
     "computed eig(L) vs computed eig(L-bar) + {0}, matched by linear_sum_assignment on "
     "|difference|; bound = bound(L) + bound(L-bar), each the Bauer-Fike (2n-1) kappa(V) ||E|| "
     "when the computed eigenvector matrix has kappa <= "
-    f"{lx.EIGVEC_CONDITION_MAX:.0e}, else the Bhatia-Elsner-Krause worst case "
+    f"{lf.EIGVEC_CONDITION_MAX:.0e}, else the Bhatia-Elsner-Krause worst case "
     "4 2^(-1/n) (2||A|| + ||E||)^(1-1/n) ||E||^(1/n) (defective matrices scatter like "
     "||E||^(1/k)), with ||E|| = (c n + 1) eps ||A||_F, c = definiteness_factor")
 
@@ -182,7 +186,7 @@ def identity_part(min_n, max_n, charpoly_max_n):
 
 @functools.lru_cache(maxsize=None)
 def _identity_memo(N, charpoly):
-    """:func:`verify.laplacian_exact.identity_check`, once per process (it is pure).
+    """:func:`verify.numerics.laplacian_exact.identity_check`, once per process (it is pure).
 
     A command line run, or a test session calling the command several times, proves each
     identity once; the recorded seconds are those of the proof.
@@ -216,7 +220,7 @@ def sweep_part(max_n, directory=None):
     summary : dict
     """
     start = time.perf_counter()
-    records, cache = lx.sweep_cached(max_n, directory)
+    records, cache = lc.sweep_cached(max_n, directory)
     cases = [_sweep_case(record) for record in records]
     total = {key: sum(r[key] for r in records)
              for key in ("graphs", "with_tree", "without_tree", "agree",
@@ -267,14 +271,14 @@ def ladder_graphs(ladder, seed):
 
 
 def _toolkit_deviation(graph, L, Lbar, factor):
-    """How far ``verify.graph``'s float L and L-bar are from the exact ones (rounded).
+    """How far ``verify.systems.graph``'s float L and L-bar are from the exact ones (rounded).
 
     The toolkit sums each row in float, so its entries carry up to about N roundings of
     the row's absolute sum; the bound is ``factor N eps`` times the largest absolute row sum.
     """
     deviation = max(float(np.abs(graph.laplacian() - L).max()),
                     float(np.abs(graph.reduced_laplacian() - Lbar).max()))
-    bound = factor * graph.N * lx.EPS * float(np.abs(L).sum(axis=1).max())
+    bound = factor * graph.N * EPS * float(np.abs(L).sum(axis=1).max())
     return deviation, bound
 
 
@@ -283,8 +287,8 @@ def numeric_case(graph, tol, origin, reducer=lx.paper_reduction):
 
     Parameters
     ----------
-    graph : verify.graph.Graph
-    tol : verify.tolerances.Tolerances
+    graph : verify.systems.graph.Graph
+    tol : verify.core.tolerances.Tolerances
     origin : str
         ``"selection"`` or ``"random ladder"``.
     reducer : callable, optional
@@ -342,9 +346,9 @@ def _det_text(exact):
 def _float_part(case, graph, exact, tol):
     """Fill lhs, rhs and the verdict from the floating-point comparison."""
     rows, scale = lx.exact_laplacian(graph)
-    L = lx.rounded(rows, scale, graph.N)
-    Lbar = lx.rounded(exact.candidate, scale, graph.N - 1)
-    spectral = lx.spectral_comparison(L, Lbar, tol.definiteness_factor)
+    L = lf.rounded(rows, scale, graph.N)
+    Lbar = lf.rounded(exact.candidate, scale, graph.N - 1)
+    spectral = lf.spectral_comparison(L, Lbar, tol.definiteness_factor)
     deviation, dev_bound = _toolkit_deviation(graph, L, Lbar, tol.definiteness_factor)
     case.lhs, case.rhs = spectral.mismatch, spectral.bound
     case.extra.update(spectral=spectral.to_dict(), toolkit_deviation=deviation,
@@ -353,8 +357,8 @@ def _float_part(case, graph, exact, tol):
                   f"{_det_text(exact)}")
     if deviation > dev_bound:
         case.verdict = Verdict.INCONCLUSIVE
-        case.extra["reason"] = (f"{exact_text}; but verify.graph's L or L-bar departs from "
-                                f"the exact one by {deviation:.3g} > {dev_bound:.3g}")
+        case.extra["reason"] = (f"{exact_text}; but verify.systems.graph's L or L-bar departs "
+                                f"from the exact one by {deviation:.3g} > {dev_bound:.3g}")
     elif not spectral.within:
         case.verdict = Verdict.INCONCLUSIVE
         case.extra["reason"] = (f"{exact_text}; but the computed spectra differ by "
@@ -429,8 +433,8 @@ def spectrum_result(ws, params):
         claims.REGISTRY[SPECTRUM_ID], id_cases + mt_cases + nu_cases, Rigor.SYMBOLIC,
         method=_method_text(), coverage=_coverage_text(params, mt_sum, nu_sum),
         tol=ws.tol, holds_reason=_holds_text(params, mt_sum, nu_sum), details=details)
-    result.tolerance.update(eigvec_condition_max=lx.EIGVEC_CONDITION_MAX,
-                            bek_factor=lx.BEK_FACTOR, det_primes=list(lx.DET_PRIMES))
+    result.tolerance.update(eigvec_condition_max=lf.EIGVEC_CONDITION_MAX,
+                            bek_factor=lf.BEK_FACTOR, det_primes=list(lx.DET_PRIMES))
     # Every N: the similarity in block form (proved here), and det(L-bar) != 0 with a spanning
     # tree by the directed matrix-tree theorem (cited; checked here on every digraph on
     # 2..4 nodes); on the selection's graphs both are proved exactly.
@@ -467,7 +471,8 @@ def _method_text():
 def _coverage_text(params, mt_sum, nu_sum):
     return (f"every N: the similarity in block form (symbolic) and det(L-bar) != 0 by the "
             f"directed matrix-tree theorem (cited); identity N={params.identity_min_n}.."
-            f"{params.identity_max_n} symbolic (charpoly N={params.identity_min_n}..{params.charpoly_max_n}); all "
+            f"{params.identity_max_n} symbolic (charpoly N={params.identity_min_n}.."
+            f"{params.charpoly_max_n}); all "
             f"{mt_sum['graphs']:,} labelled digraphs on 2..{params.sweep_max_n} nodes; exact "
             f"similarity on {nu_sum['selection_graphs']} selection graph(s) + "
             f"{nu_sum['random_graphs']} random digraphs up to N={nu_sum['largest_N']}")
@@ -478,7 +483,8 @@ def _holds_text(params, mt_sum, nu_sum):
     skipped = (f" ({nu_sum['not_applicable']} graph(s) without a spanning tree not applicable)"
                if nu_sum["not_applicable"] else "")
     return (f"the similarity proved for every N (block algebra of symbolic size), the identity "
-            f"over ZZ[a_ij] for N={params.identity_min_n}..{params.identity_max_n}; det(L-bar) > 0 "
+            f"over ZZ[a_ij] for N={params.identity_min_n}..{params.identity_max_n}; "
+            f"det(L-bar) > 0 "
             f"exactly on the {mt_sum['with_tree']:,} "
             f"of {mt_sum['graphs']:,} digraphs on 2..{params.sweep_max_n} nodes with a spanning "
             f"tree (0 on the other {mt_sum['without_tree']:,}); exact similarity and "

@@ -1,27 +1,26 @@
 """The "only if" of part 1 of Theorems 1 and 2, the conditions witnessed through the graph and
-the limits of the loop: a directed spanning tree (an exact null vector of L-bar), eig(A) in the
-closed left half plane (L-bar -> 0), im E in im B (the H2 norm stops decaying) and minimum
-phase (no admissible Q_rho). The shared machinery, the witnesses by eigenvectors
-(stabilizable, detectable) and the module's conventions are in proofs.necessity.
+the limits of the loop: a directed spanning tree (an exact null vector of L-bar) and eig(A)
+in the closed left half plane (L-bar -> 0). The shared machinery and the conventions are in
+proofs.necessity; im E in im B and minimum phase are in proofs.necessity_disturbance.
 """
 
 import numpy as np
 
-from proofs.necessity import (BUILT_IN, C_MINPHASE, C_NONMINPHASE, DI_A, DI_B, E_INSIDE, E_OUTSIDE,
-                              OWN, AgentModel, CLOSED_LHP_RHO, DELTA_GRID, EXACT_MAX_NODES, GENERAL,
-                              H2_RHOS, IDENTITY_MAX_NODES, IDENTITY_RHOS, LARGE_EPSILONS,
-                              LITERATURE, MINPHASE_RHOS, NOSPAN_GRAPHS, PLATEAU_RATIO,
-                              SMALL_EPSILONS, TWO_COMPONENTS, UNSTABLE_SHIFT, _constants,
-                              _first_tree_graph, _lam_text, _names, _q_admissibility,
-                              _residual_tol, _result, witness_info)
-from verify import (certify_lower, claims, conditions, exact_spectrum, norms, protocols,
-                    riccati, riccati_mp)
+from proofs.necessity import (BUILT_IN, OWN, AgentModel, CLOSED_LHP_RHO, EXACT_MAX_NODES, GENERAL,
+                              IDENTITY_MAX_NODES, IDENTITY_RHOS, LARGE_EPSILONS,
+                              NOSPAN_GRAPHS, SMALL_EPSILONS, TWO_COMPONENTS, UNSTABLE_SHIFT,
+                              _constants, _first_tree_graph, _lam_text, _names, _residual_tol,
+                              _result, witness_info)
+from verify import claims
+from verify.numerics import conditions, exact_spectrum, riccati
+from verify.systems import protocols
 from verify.claims import Case, Rigor, Verdict
-from verify.errors import SolverError, VerifyError
-from verify.graph import Graph, builtin_graph
-from verify.lyapunov import hurwitz_certificate
-from verify.model import builtin_model
-from verify.tolerances import EPS
+from verify.core.errors import SolverError, VerifyError
+from verify.systems.graph import Graph
+from verify.systems.graph_families import builtin_graph
+from verify.numerics.lyapunov import hurwitz_certificate
+from verify.systems.model import builtin_model
+from verify.core.tolerances import EPS
 
 
 # ------------------------------------------------------------------------- spanning tree
@@ -418,7 +417,7 @@ def nec_closed_lhp(ws):
                    "exactly: a root of A's characteristic polynomial isolated in the open "
                    "right half plane and ||L-bar||_inf bound the e-block's eigenvalues; in "
                    "floating point, the inertia of a checked Lyapunov solution "
-                   "(verify.lyapunov), as a cross-check",
+                   "(verify.numerics.lyapunov), as a cross-check",
                    f"{len(graphs)} graph(s) x ({len(small)} small + {len(large)} large epsilon "
                    "certificates, and the exact argument)",
                    details={"witness_model_data": model.to_dict(), "gain": gain,
@@ -448,221 +447,3 @@ def _exact_or_float_witness(graphs, exact, small):
                                              "proved in the open right half plane, or is too "
                                              "large) and no float certificate"}))
     return out
-
-
-# ------------------------------------------------------------------------ im E in im B
-
-
-def h2_sequence(model, graph, rhos, tol):
-    """||T_{w x-bar}||_H2 of Protocol 1 at each rho (None where it cannot be trusted)."""
-    P = riccati.solve_P_checked(model, tol).X
-    values = []
-    for rho in rhos:
-        red = protocols.protocol1(model.with_full_state(), graph, rho, P).sync_error
-        try:
-            values.append(float(norms.h2_norm(red.A, red.B, red.C, tol).value))
-        except VerifyError:
-            values.append(None)
-    return values
-
-
-def _ratio(values):
-    if len(values) < 2 or values[-1] is None or not values[-2]:
-        return None
-    return values[-1] / values[-2]
-
-
-@claims.claim(
-    "nec.imE_in_imB",
-    ref="Theorem 1 (mainthm2) 1 'only if' (d) ([saberi-lin-stoorvogel, Corollary 2.4]); "
-        "Theorem 2 (mainthm4) 1 'only if' (e) ([saberi-lin-stoorvogel, Theorem 2.3])",
-    statement="With im E not in im B, H2 almost synchronization fails: for every protocol of "
-              "the form (protoco1) the H2 norm of T_{w x-bar} is bounded below uniformly in "
-              "rho (for the paper's Protocol 1 it does not go to 0)."
-              f" Basis: {GENERAL}.")
-def nec_imE_in_imB(ws):
-    graphs, graph_note = _first_tree_graph(ws)
-    graph = graphs[0]
-    own = conditions.im_E_in_im_B(ws.model.B, ws.model.E, ws.tol)
-    notes, pair = [], None
-    if own.holds is False:
-        control = _projected_control(ws.model)
-        try:
-            h2w, h2c = (h2_sequence(m, graph, H2_RHOS, ws.tol) for m in (ws.model, control))
-            if None in h2w or None in h2c:
-                notes.append(f"{ws.model.name}: Protocol 1's loop on {graph.name} has no "
-                             f"trusted H2 norm at every rho ({_fmt_list(h2w)}): the built-in "
-                             "counterexample is used")
-            else:
-                pair = (ws.model, control, h2w, h2c, OWN,
-                        f"since it fails (d) of Theorem 1 / (e) of Theorem 2: {own.reason}; "
-                        f"control: the same agent with E replaced by {control.name}")
-        except VerifyError as exc:
-            notes.append(f"{ws.model.name}: no Protocol 1 witness ({exc}): the built-in "
-                         "counterexample is used")
-    if pair is None:
-        witness = AgentModel("double-integrator, E = e1", DI_A, DI_B, None, E_OUTSIDE)
-        control = AgentModel("double-integrator, E = e2", DI_A, DI_B, None, E_INSIDE)
-        h2w, h2c = (h2_sequence(m, graph, H2_RHOS, ws.tol) for m in (witness, control))
-        since = ("since the selection's model satisfies (d)/(e)" if own.holds else
-                 f"since (d)/(e) is undecidable for the selection's model ({own.reason})"
-                 if own.holds is None else
-                 f"since the selection's model '{ws.model.name}', which fails (d)/(e), gives "
-                 "no Protocol 1 witness (see notes)")
-        pair = (witness, control, h2w, h2c, BUILT_IN,
-                f"{since}; control: the same agent with E = e2 inside im B")
-    model, control, h2w, h2c, source, why = pair
-    cond = own if source == OWN else conditions.im_E_in_im_B(model.B, model.E, ws.tol)
-    rw, rc = _ratio(h2w), _ratio(h2c)
-    lower = certify_lower.h2_lower_bound(model, graph.N)
-    proved = bool(cond.holds is False and lower is not None and lower["proved"]
-                  and lower["value"] > 0)
-    floats_ok = (rw is not None and rw > PLATEAU_RATIO and rc is not None
-                 and rc < PLATEAU_RATIO)
-    consistent = all(h is None or h >= lower["value"] for h in h2w) if proved else True
-    ok = cond.holds is False and (proved and consistent or floats_ok and not proved)
-    case = Case(graph.name, H2_RHOS[-1], None, lower["value"] if proved else PLATEAU_RATIO,
-                min((h for h in h2w if h is not None), default=None) if proved else rw,
-                Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
-                    "rhos": list(H2_RHOS), "h2_witness": h2w, "h2_control": h2c,
-                    "ratio_witness": rw, "ratio_control": rc, "condition": cond.to_dict(),
-                    "lower_bound": lower, "float_values_above_the_bound": consistent,
-                    "reason": f"h2 of {model.name}: {_fmt_list(h2w)}; of the control "
-                              f"{control.name}: {_fmt_list(h2c)}"})
-    if proved:
-        reason = (f"general argument (any protocol of the form (protoco1), every rho): "
-                  f"{lower['reason']}; cross-check, the paper's Protocol 1 on {graph.name}: "
-                  f"H2 = {_fmt_list(h2w)} at rho = {list(H2_RHOS)}, each above the bound"
-                  + ("" if consistent else " (NOT: the float values contradict the bound)"))
-    else:
-        reason = (f"witnessed for the paper's Protocol 1 only; the general claim rests on "
-                  f"[saberi-lin-stoorvogel]: with E outside im B, ||T_w x-bar||_H2 = "
-                  f"{_fmt_list(h2w)} at rho = {list(H2_RHOS)} (last ratio {rw:.3g} > "
-                  f"{PLATEAU_RATIO}: it plateaus), while the control with E inside im B decays "
-                  f"({_fmt_list(h2c)}, last ratio {rc:.3g})") if ok else ""
-    witness = witness_info(source, [model], [graph], why, graph_note)
-    return _result("nec.imE_in_imB", [case], Rigor.CERTIFIED if proved and ok else
-                   Rigor.NUMERICAL, reason, GENERAL if proved and ok else LITERATURE, ws,
-                   "a lower bound on the H2 norm uniform in rho and in the protocol, proved "
-                   "in ball arithmetic (verify.certify_lower); the H2 norms of Protocol 1's "
-                   "sync-error realization (verify.norms.h2_norm) as a cross-check",
-                   f"every rho and protocol by the bound; {len(H2_RHOS)} rho values, 2 models "
-                   "cross-checked",
-                   details={"witness_model_data": model.to_dict(),
-                            "control_model": control.to_dict(),
-                            "own_condition": own.to_dict(), "notes": notes},
-                   tolerance={"plateau_ratio": PLATEAU_RATIO}, witness=witness)
-
-
-def _projected_control(model):
-    """The control of a model with E outside im B: E replaced by its projection B B^+ E onto
-    im B (by B itself when that projection is zero)."""
-    E = model.B @ np.linalg.pinv(model.B) @ model.E
-    if not np.any(np.abs(E) > EPS * max(np.abs(model.E).max(), 1.0)):
-        return AgentModel(f"{model.name}, E = B", model.A, model.B, model.C, model.B)
-    return AgentModel(f"{model.name}, E = B B^+ E", model.A, model.B, model.C, E)
-
-
-def _high(precisions):
-    return sum(p != "float64" for p in precisions)
-
-
-def _fmt_list(values):
-    return "[" + ", ".join("n/a" if v is None else f"{v:.4g}" for v in values) + "]"
-
-
-# ------------------------------------------------------------------------ minimum phase
-
-
-def admissibility_table(model, rhos, deltas, tol):
-    """For each rho, the answers "yes" / "no" / "unknown" of (arespecial3) on the deltas."""
-    return {rho: [_q_admissibility(model, rho, d, tol) for d in deltas] for rho in rhos}
-
-
-def decided_admissibility_table(model, rhos, deltas, tol):
-    """:func:`admissibility_table`, with each float64 "unknown" decided again by mpmath at
-    ``riccati_mp.DEFAULT_DPS`` digits when the model is small enough (riccati_mp.MAX_ORDER).
-
-    Returns
-    -------
-    (answers, precisions)
-        Both dicts rho -> list over deltas; a precision is "float64" or "mpmath-<dps>".
-    """
-    answers = admissibility_table(model, rhos, deltas, tol)
-    precisions = {rho: ["float64"] * len(deltas) for rho in rhos}
-    if model.n > riccati_mp.MAX_ORDER:
-        return answers, precisions
-    for rho in rhos:
-        for k, d in enumerate(deltas):
-            if answers[rho][k] == "unknown":
-                answers[rho][k] = riccati_mp.admissibility_mp(model, rho, d)
-                precisions[rho][k] = f"mpmath-{riccati_mp.DEFAULT_DPS}"
-    return answers, precisions
-
-
-@claims.claim(
-    "nec.min_phase_left_invertible",
-    ref="Theorem 2 (mainthm4) 1 'only if' (c) ([saberi-lin-stoorvogel, Theorem 2.3])",
-    statement="With (A, E, C, 0) not minimum phase, the paper's Protocol 2 cannot be built: "
-              "(arespecial3) has no Q_rho > 0 for any delta at rho >= 1 (a zero at s = 1)."
-              f" Basis: {LITERATURE}.")
-def nec_min_phase(ws):
-    m = ws.model
-    own = conditions.min_phase_left_invertible(m.A, m.E, m.C, ws.tol)
-    control = AgentModel("double-integrator, C = [1, 1]", DI_A, DI_B, C_MINPHASE, DI_B)
-    if own.holds is False:
-        witness, source, cond = m, OWN, own
-        why = (f"since it fails (c) of Theorem 2: {own.reason}; control: the built-in "
-               f"'{control.name}' (zero at -1)")
-    else:
-        witness = AgentModel("double-integrator, C = [-1, 1]", DI_A, DI_B, C_NONMINPHASE,
-                             DI_B)
-        source = BUILT_IN
-        cond = conditions.min_phase_left_invertible(witness.A, witness.E, witness.C, ws.tol)
-        since = ("since the selection's model satisfies (c)" if own.holds else
-                 f"since (c) is undecidable for the selection's model ({own.reason})")
-        why = f"{since}; control: the built-in '{control.name}' (zero at -1)"
-    table, precisions = decided_admissibility_table(witness, MINPHASE_RHOS, DELTA_GRID,
-                                                    ws.tol)
-    control_table = admissibility_table(control, MINPHASE_RHOS, DELTA_GRID, ws.tol)
-    mp_count = sum(_high(p) for p in precisions.values())
-    total = len(MINPHASE_RHOS) * len(DELTA_GRID)
-    cases = []
-    for rho in MINPHASE_RHOS:
-        answers, ctrl = table[rho], control_table[rho]
-        ok = ("yes" not in answers and "no" in answers and "yes" in ctrl
-              and cond.holds is False)
-        cases.append(Case(None, rho, None, None, None,
-                          Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
-                              "deltas": list(DELTA_GRID), "answers": answers,
-                              "answer_precision": precisions[rho], "control_answers": ctrl,
-                              "reason": f"rho = {rho:g}: {witness.name} "
-                                        f"{answers.count('no')} no "
-                                        f"({_high(precisions[rho])} by mpmath), "
-                                        f"{answers.count('unknown')} unknown, "
-                                        f"{answers.count('yes')} yes; control (zero at -1) "
-                                        f"{ctrl.count('yes')} yes"}))
-    reason = (f"witnessed for the paper's Protocol 2 only; the general claim rests on "
-              f"[saberi-lin-stoorvogel]: {witness.name}"
-              f"{' fails (c) (above)' if source == OWN else ': ' + cond.reason}; on "
-              f"{len(DELTA_GRID)} deltas from {DELTA_GRID[0]:g} to {DELTA_GRID[-1]:g} and rho "
-              f"in {list(MINPHASE_RHOS)} no delta admits Q_rho > 0 (each delta decided 'no' "
-              f"in float64 or, where float64 cannot decide, by mpmath at "
-              f"{riccati_mp.DEFAULT_DPS} digits ({mp_count} of {total}); any still "
-              "undecidable is counted neither way), while the minimum-phase control (zero at "
-              "-1) has admissible deltas at every rho")
-    witness_d = witness_info(source, [witness], [], why,
-                             "(arespecial3) does not involve the graph")
-    return _result("nec.min_phase_left_invertible", cases, Rigor.NUMERICAL, reason,
-                   LITERATURE, ws, "post-checked Schur solution of (arespecial3) on a delta "
-                   "grid (verify.riccati.solve_Q)", f"{len(MINPHASE_RHOS)} rho x "
-                   f"{len(DELTA_GRID)} delta", details={
-                       "witness_model_data": witness.to_dict(),
-                       "control_model": control.to_dict(),
-                       "condition": cond.to_dict(), "own_condition": own.to_dict(),
-                       "note": "left invertibility is not witnessed separately by the "
-                               "built-in agent: a non-left-invertible witness (w > p) leaves "
-                               "(arespecial3) undecidable in float64 on most of the grid "
-                               "(mpmath decides those deltas for a selection's own model "
-                               "that is not left invertible)"},
-                   tolerance={"delta_grid": list(DELTA_GRID)}, witness=witness_d)

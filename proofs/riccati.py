@@ -9,11 +9,13 @@ definite solution; the number of all real symmetric solutions is reported beside
 
 import numpy as np
 
-from verify import certify_riccati, claims, riccati, riccati_casadi, riccati_mp
+from verify.certify import certify_riccati
+from verify import claims
+from verify.numerics import riccati, riccati_casadi, riccati_mp
 from verify.claims import Case, Rigor, Verdict
-from verify.errors import NotApplicableError, VerifyError
-from verify.lyapunov import hurwitz_certificate
-from verify.tolerances import EPS
+from verify.core.errors import NotApplicableError, VerifyError
+from verify.numerics.lyapunov import hurwitz_certificate
+from verify.core.tolerances import EPS
 from proofs.cases import certify_result, mark_proof
 
 # casadi agreement with the scipy solution, relative 2-norm. The scipy Schur/CARE pair agree

@@ -7,7 +7,7 @@ transfer function from w to it: lim E[z'z] = ||T_wz||_H2^2. It holds for any lin
 whose state matrix is Hurwitz (the stationary covariance is the controllability Gramian X, and
 E[z'z] = tr(C X C')). The check is independent of the Gramian's algebra: the sync-error loop
 (the proof's block-triangular coordinates, the realization the norms use, output x-bar) is
-simulated as an SDE by exact discretization (verify.simulate: Van Loan's integral, no step
+simulated as an SDE by exact discretization (verify.numerics.simulate: Van Loan's integral, no step
 error on the stiff high-gain loop) and E[z'z] is estimated by Monte Carlo with its standard
 error, for z = x-bar (stacked, node N as reference) and z = x_i - x_j (the pair with the
 largest pairwise H2 norm). Replicas start from N(0, X): where X is the stationary covariance
@@ -43,11 +43,12 @@ import zlib
 import numpy as np
 
 from proofs.cases import NETWORK_SIZE_MAX_N
-from verify import claims, conditions, simulate
+from verify import claims
+from verify.numerics import conditions, simulate
 from verify.claims import Case, Rigor, Verdict
-from verify.errors import NotApplicableError, UntrustworthyError, VerifyError
-from verify.protocols import pairwise_selector
-from verify.records import pairwise_max
+from verify.core.errors import NotApplicableError, UntrustworthyError, VerifyError
+from verify.systems.protocols import pairwise_selector
+from verify.claims.records import pairwise_max
 
 # A case holds when |estimate - H2^2| plus the H2 error bound is within HOLD_SE standard
 # errors, is violated when it exceeds VIOLATION_SE standard errors after subtracting the error
@@ -145,7 +146,8 @@ def _outputs(h2, loop):
 
 
 def gramian_error(h2):
-    """A bound on ||X - X_true||_2 from the H2 result: |D| <= r Y / (1 - r_cert) (verify.norms)."""
+    """A bound on ||X - X_true||_2 from the H2 result: |D| <= r Y / (1 - r_cert)
+    (verify.numerics.norms)."""
     cert = h2.certificate
     return float(h2.residual * np.linalg.norm(np.asarray(cert.Y, float), 2)
                  / (1 - cert.residual))

@@ -4,9 +4,9 @@ The proof bounds ||T3^-1 (Pi kron BX)||_H2 and ||T3^-1 (I kron B)||_H2 by Lyapun
 inequalities (proofs.theorem1: theta0, theta), rho ||T2^-1||_Hinf by W2, and concludes
 ||T_{w x-bar}||_H2 < M / rho. Each bound is a claim "for every rho >= 1": checked on the
 selection's rho and the ladder 1..1e6, and decided beyond by the structure of the loop
-(verify.asymptotics: every norm here is (c + o(1)) rho^-1/2 with c computed exactly from
+(verify.claims.asymptotics: every norm here is (c + o(1)) rho^-1/2 with c computed exactly from
 the limit system), so that a bound decaying like rho^-1 must fail; the crossing is
-predicted and a witness evaluated past it (verify.tail).
+predicted and a witness evaluated past it (verify.claims.tail).
 """
 
 import numpy as np
@@ -22,18 +22,20 @@ from proofs.cases import (FINAL_BOUND_REL_ERROR, SEARCH_RHO, all_corrected_hold,
 from proofs import bound_proofs
 from proofs.cases import certify_result, mark_proof
 from proofs.theorem1 import graph_free_argument
-from verify import asymptotics, claims, norms, tail, workspace
+from verify.claims import asymptotics, tail, workspace
+from verify import claims
+from verify.numerics import norms
 from verify.claims import Case, Rigor, Verdict
-from verify.errors import VerifyError
+from verify.core.errors import VerifyError
 
 # The agent-size and loop norms are computed directly up to this rho, and by the exact time
-# scaling (verify.asymptotics) beyond, where the direct realization spans rho against 1 (the
+# scaling (verify.claims.asymptotics) beyond, where the direct realization spans rho against 1 (the
 # workspace's threshold, which the loop norms use through Workspace.h2_protocol1; it is the
 # top of the search ladder SEARCH_RHO).
 DIRECT_RHO_MAX = workspace.DIRECT_RHO_MAX
 EPSILON_GRID_LABEL = "25 log-spaced points from 1e-6 to 1 and the limit eps -> 0"
 STRUCTURAL_ARGUMENT = ("exact time scaling s = rho sigma: H2(rho) = H2(G_eps) / sqrt(rho), "
-                       "G_eps -> G_0 Hurwitz on im B (verify.asymptotics)")
+                       "G_eps -> G_0 Hurwitz on im B (verify.claims.asymptotics)")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -54,7 +56,7 @@ def _agent_h2(ws, Bin, rho):
     if rho <= DIRECT_RHO_MAX:
         return norms.h2_norm(Acl, Bin, np.eye(model.n), ws.tol)
     A_eps = model.A / rho - model.B @ model.B.T @ P
-    from verify.protocols import Realization
+    from verify.systems.protocols import Realization
 
     return asymptotics.scaled_h2(Realization(A_eps, Bin, np.eye(model.n), ("x",)), rho, ws.tol)
 
@@ -102,9 +104,9 @@ def _t3_case_or_failure(ws, graph, which, rho):
 
 def _rate_argument():
     """The argument for rho beyond the ladder: the rate of the limit system, computed in
-    floating point (verify.asymptotics), not proved."""
+    floating point (verify.claims.asymptotics), not proved."""
     return {"proved": False, "reason": "beyond the ladder: the decay rate of the limit system "
-                                       "(verify.asymptotics), in floating point"}
+                                       "(verify.claims.asymptotics), in floating point"}
 
 
 def _t3_structural(ws, graph, which):
@@ -114,7 +116,7 @@ def _t3_structural(ws, graph, which):
     return {"exponent": 0.5, "coefficient": c, "corrected_limit_ratio": ratio,
             "argument": "the fast mode of A - rho BB'P on im B: h^2 = c^2 / rho + o(1/rho), "
                         "c^2 = tr(Z), K Z + Z K' = U'Bin Bin'U, K = RR'U'PU "
-                        "(verify.asymptotics)"}
+                        "(verify.claims.asymptotics)"}
 
 
 def _t3_result(ws, cid, which):
@@ -250,7 +252,7 @@ def thm1_W2(ws):
                "eps = 1/rho in [0, 1], refined by golden-section search (the sampled sup); "
                "then the enclosure for every eps in [0, 1]: bounded-real certificates shared "
                "by both ends of each piece of a partition of [0, 1] (affine in eps), proved "
-               "in ball arithmetic (verify.certify_w2)",
+               "in ball arithmetic (verify.certify.certify_w2)",
         coverage=f"{len(values)} graph(s), eps in [0, 1] ({EPSILON_GRID_LABEL}): every "
                  "rho >= 1, rho -> infinity included as eps = 0",
         holds_reason="finite on every graph: " + "; ".join(
@@ -274,7 +276,7 @@ def loop_h2(ws, graph, rho):
 
 
 def limit_coefficients(ws, graph):
-    """verify.asymptotics.limit_h2 of the graph (memoized)."""
+    """verify.claims.asymptotics.limit_h2 of the graph (memoized)."""
     return ws.memo(("thm1.limit", graph.key), lambda: asymptotics.limit_h2(
         ws.model.with_full_state(), graph, ws.P().X, ws.tol))
 
@@ -373,8 +375,9 @@ def thm1_bound_M(ws):
         holds_reason="below M / rho on every case and in the limit; the largest ratio is "
                      f"{details['worst_ratio']['ratio']:.3g}" if details["worst_ratio"] else "",
         details=details)
-    details["certified_constants"] = {g.name: ws.constants_certified(g).summary()
-                                      for g in ws.graphs if not hypotheses(ws, g, disturbance=True)}
+    details["certified_constants"] = {
+        g.name: ws.constants_certified(g).summary()
+        for g in ws.graphs if not hypotheses(ws, g, disturbance=True)}
     bound_proofs.certify_bound_result(res, cases, _rate_argument())
     if res.verdict is Verdict.VIOLATED:
         w = details["worst_ratio"]

@@ -38,11 +38,14 @@ from proofs.cases import (FINAL_BOUND_REL_ERROR, NETWORK_SIZE_MAX_N, SEARCH_RHO,
                           result, worst_ratio)
 from proofs.cases import argument_from, certify_result, mark_proof
 from proofs.theorem1 import closed_lhp_proof, graph_free_argument, network_block_proof
-from verify import certify, certify_loops, certify_lyapunov, claims, norms, tail
+from verify import certify, claims
+from verify.certify import certify_loops, certify_lyapunov
+from verify.numerics import norms
+from verify.claims import tail
 from verify.claims import Case, Rigor, Verdict
-from verify.errors import NotApplicableError, UntrustworthyError, VerifyError
-from verify.lyapunov import hurwitz_certificate, norm2_upper
-from verify.tolerances import EPS
+from verify.core.errors import NotApplicableError, UntrustworthyError, VerifyError
+from verify.numerics.lyapunov import hurwitz_certificate, norm2_upper
+from verify.core.tolerances import EPS
 
 CONDITION_IDS = ("cond.stabilizable", "cond.detectable", "cond.closed_lhp",
                  "cond.min_phase_left_invertible", "cond.spanning_tree", "cond.imE_in_imB")
@@ -70,7 +73,8 @@ GRAM_FACTOR = 100.0
 # ||L-bar Pi|| <= ||L-bar|| ||Pi||: SVD-based 2-norms, accurate to NORM_FACTOR * N * eps.
 NORM_FACTOR = 100.0
 # The strict cross-check of V0: ||rho G_o||_Hinf < V0_STRICT_GAMMA_FACTOR by a strictly
-# feasible bounded real LMI (cvxpy + Clarabel, re-checked), slack verify.lmi.DEFAULT_SLACK.
+# feasible bounded real LMI (cvxpy + Clarabel, re-checked), slack
+# verify.numerics.lmi.DEFAULT_SLACK.
 V0_STRICT_GAMMA_FACTOR = 1.01
 # Relative error of the right sides built from 2-norms (SVD), as in thm1 (1e-9 for W / rho).
 NORM_REL_ERROR = 1e-12
@@ -232,8 +236,8 @@ def symbolic_similarity(k=2, n=2):
 
 
 def hinf_scaled(A, B, C, tol):
-    """||C (sI - A)^-1 B||_Hinf (verify.norms.hinf_norm, which runs on an exactly scaled copy:
-    the high-gain observer A_o spans delta^-2 ~ rho^6 against entries of order one)."""
+    """||C (sI - A)^-1 B||_Hinf (verify.numerics.norms.hinf_norm, which runs on an exactly scaled
+    copy: the high-gain observer A_o spans delta^-2 ~ rho^6 against entries of order one)."""
     return norms.hinf_norm(A, B, C, tol)
 
 
@@ -413,7 +417,8 @@ def sync_case(ws, graph, rho, spec):
             "reason": f"N > {NETWORK_SIZE_MAX_N}: the graph-free argument with Lemma 1 "
                       "(lemma1.spectrum, cond.spanning_tree): " + free["argument"]}
     direct = sim = None
-    # dense up to NETWORK_SIZE_MAX_N, the structured certificate (verify.kron_norms) above
+    # dense up to NETWORK_SIZE_MAX_N, above it the structured certificate
+    # (verify.structured.kron_norms)
     whole = ws.certificate("partial", graph, rho, delta)
     extra["block_triangular"] = whole.summary()
     if graph.N <= NETWORK_SIZE_MAX_N:

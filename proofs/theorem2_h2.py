@@ -4,7 +4,7 @@
 (proofs.theorem2: thm2.V0), the final bound ||T_{w x-bar}||_H2 < W / rho through the
 factorization T_{w x-bar} = T3^-1 (I kron B) T0, and "tends to 0". Each is checked on the
 selection and the ladder 1..1e6 at delta = auto and decided beyond by the fitted rate
-(verify.tail); no structural limit is derived for Protocol 2, whose delta = auto falls like
+(verify.claims.tail); no structural limit is derived for Protocol 2, whose delta = auto falls like
 rho^-3 for the paper's model.
 """
 
@@ -23,8 +23,8 @@ from proofs.theorem2 import (FACTORIZATION_FACTOR, FACTORIZATION_S, HINF_AGREEME
                              observer_hinf, original_h2, per_case, resolve)
 from verify import claims
 from verify.claims import Case, Rigor, Verdict
-from verify.errors import VerifyError
-from verify.tolerances import EPS
+from verify.core.errors import VerifyError
+from verify.core.tolerances import EPS
 
 
 # ---------------------------------------------------------------------------------------------
@@ -329,7 +329,7 @@ def thm2_bound_W(ws):
                                       if not _hypotheses(ws, g, disturbance=True)}
     bound_proofs.certify_bound_result(res, cases, {
         "proved": False, "reason": "rho beyond the ladder: the fitted rate of the tail "
-                                   "(verify.tail), in floating point"})
+                                   "(verify.claims.tail), in floating point"})
     if res.verdict is Verdict.VIOLATED:
         crossings = ", ".join(f"{k}: {d['crossing_rho']:.3g}" for k, d in details["tail"].items()
                               if d.get("crossing_rho"))

@@ -15,11 +15,13 @@ from proofs.theorem2 import (CONDITION_IDS, GRAM_FACTOR, NORM_FACTOR, V0_CONGRUE
                              V0_IDENTITY_REL_TOL, V0_IDENTITY_VIOLATION,
                              V0_STRICT_GAMMA_FACTOR, _failure_case, _res, _specs, agent,
                              per_case, resolve)
-from verify import certify, certify_loops, claims, norms
+from verify import certify, claims
+from verify.certify import certify_loops
+from verify.numerics import norms
 from verify.claims import Case, Rigor, Verdict
-from verify.errors import VerifyError
-from verify.lyapunov import balance, norm2_upper
-from verify.tolerances import EPS
+from verify.core.errors import VerifyError
+from verify.numerics.lyapunov import balance, norm2_upper
+from verify.core.tolerances import EPS
 
 
 # ---------------------------------------------------------------------------------------------
@@ -171,10 +173,10 @@ def norm_product_check(Lbar, Pi):
 
 def strict_v0_check(Ao, E, rho, gamma_factor=V0_STRICT_GAMMA_FACTOR):
     """Cross-check: ||rho G_o||_Hinf < gamma_factor by a strictly feasible bounded real LMI
-    (verify.lmi.bounded_real_feasible: re-checked X > 0 and L(X) < 0 beyond rounding) on the
-    balanced agent system (an exact similarity with powers of two, and a scalar moved from
+    (verify.numerics.lmi.bounded_real_feasible: re-checked X > 0 and L(X) < 0 beyond rounding) on
+    the balanced agent system (an exact similarity with powers of two, and a scalar moved from
     the output to the input)."""
-    from verify import lmi
+    from verify.numerics import lmi
 
     Ab, t = balance(Ao)
     Bb, Cb = E / t[:, None], np.diag(t)
@@ -187,7 +189,7 @@ def strict_v0_check(Ao, E, rho, gamma_factor=V0_STRICT_GAMMA_FACTOR):
 def _v0_agent(ws, rho, delta):
     def compute():
         m, a = ws.model, agent(ws, rho, delta)
-        from verify import riccati_mp
+        from verify.numerics import riccati_mp
         if m.n <= riccati_mp.MAX_ORDER:
             ident = identity_check(m.A, m.C, m.E, a["Q"], rho, delta)
         else:

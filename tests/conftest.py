@@ -1,10 +1,12 @@
 import numpy as np
 import pytest
 
+import proofs  # noqa: F401 -- the paper's claims register with verify.claims
+
 
 def make_model(A, B, C=None, E=None, name="test"):
     """A light stand-in for AgentModel where a test needs an odd model quickly."""
-    from verify.model import AgentModel
+    from verify.systems.model import AgentModel
 
     A = np.atleast_2d(np.asarray(A, float))
     B = np.asarray(B, float).reshape(A.shape[0], -1)
@@ -15,8 +17,8 @@ def make_model(A, B, C=None, E=None, name="test"):
 
 @pytest.fixture(scope="session", autouse=True)
 def one_blas_thread():
-    """The tests run as the command does: one BLAS thread (see verify.threads)."""
-    from verify.threads import limited_blas
+    """The tests run as the command does: one BLAS thread (see verify.core.threads)."""
+    from verify.core.threads import limited_blas
 
     with limited_blas():
         yield
@@ -24,7 +26,7 @@ def one_blas_thread():
 
 @pytest.fixture
 def paper():
-    from verify.model import builtin_model
+    from verify.systems.model import builtin_model
     return builtin_model("paper")
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import verify
-from verify.errors import InputError
+from verify.core.errors import InputError
 
 TRIPLE_INTEGRATOR = control.ss([[0, 1, 0], [0, 0, 1], [0, 0, 0]], [[0], [0], [1]],
                                [[1, 0, 0]], 0, name="triple")

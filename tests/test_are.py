@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
-from verify import claims, riccati, riccati_casadi, riccati_mp
+from verify import claims
+from verify.numerics import riccati, riccati_casadi, riccati_mp
 from verify.claims import Case, Verdict
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 from conftest import make_model
 
@@ -106,7 +107,7 @@ def test_are_Q_mimo4_two_positive_definite_solutions_at_every_searched_delta():
 
 def test_float64_enumeration_loses_mimo4_solutions_that_mpmath_finds():
     from proofs import riccati as proof
-    from verify import riccati_mp
+    from verify.numerics import riccati_mp
 
     model, rho, d = builtin_model("mimo4"), 4.0, 3.02494e-05
     sols, mp_complete = riccati_mp.all_symmetric_solutions_mp(model, rho, d)

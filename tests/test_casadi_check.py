@@ -9,11 +9,12 @@ import json
 import numpy as np
 import pytest
 
-from verify import claims, riccati, riccati_casadi
+from verify import claims
+from verify.numerics import riccati, riccati_casadi
 from verify.claims import Verdict
-from verify.graph import builtin_graph
-from verify.model import AgentModel, builtin_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import AgentModel, builtin_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 from proofs import riccati as proof
 
 claims.load_all()

@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from proofs import cases as pc
-from verify import tail
+from verify.claims import tail
 from verify.claims import Case, Verdict
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.tolerances import DEFAULT, Tolerances
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.core.tolerances import DEFAULT, Tolerances
 
 H, V, I, NA = Verdict.HOLDS, Verdict.VIOLATED, Verdict.INCONCLUSIVE, Verdict.NOT_APPLICABLE
 

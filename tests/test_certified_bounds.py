@@ -8,9 +8,9 @@ import pytest
 from proofs import bound_proofs, theorem1_h2, theorem2_h2
 from verify import claims
 from verify.claims import Case, Rigor, Verdict
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 pytest.importorskip("flint")
 claims.load_all()

@@ -5,10 +5,11 @@ JSON; a proof that does not go through leaves the rigor numerical and says why."
 import numpy as np
 import pytest
 
-from verify import claims, certify_riccati
+from verify import claims
+from verify.certify import certify_riccati
 from verify.claims import Rigor, Verdict
-from verify.graph import builtin_graph
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 claims.load_all()
 
@@ -28,7 +29,7 @@ def _run(ws, ids=CERTIFIED):
 
 @pytest.fixture(scope="module")
 def paper_results():
-    from verify.model import builtin_model
+    from verify.systems.model import builtin_model
     return _run(_workspace(builtin_model("paper")))
 
 
@@ -74,7 +75,7 @@ def test_sync_cases_carry_a_proved_abscissa_bound(paper_results):
 def test_missing_evidence_never_counts_as_proved(monkeypatch):
     # the P enclosure "fails": every claim built on it keeps its float verdict, with rigor
     # numerical and the reason why not certified
-    from verify.model import builtin_model
+    from verify.systems.model import builtin_model
 
     def failed(self):
         enc = certify_riccati.RiccatiEnclosure(False, None, np.inf, 0.0, "test: no enclosure")
@@ -93,7 +94,7 @@ def test_missing_evidence_never_counts_as_proved(monkeypatch):
 def test_a_model_whose_riccati_count_is_undecided_is_not_certified():
     # mimo4: two positive definite solutions of (arespecial3) in mpmath; the ball count cannot
     # isolate the Hamiltonian's eigenvalues, so are.Q is at best numerical, never certified
-    from verify.model import builtin_model
+    from verify.systems.model import builtin_model
 
     ws = _workspace(builtin_model("mimo4"), rhos=(4.0,))
     res = claims.REGISTRY["are.Q"].check(ws)
@@ -104,7 +105,7 @@ def test_a_model_whose_riccati_count_is_undecided_is_not_certified():
 
 def test_a_graph_beyond_the_dense_cap_is_not_certified_per_case():
     # the structured route (N > 30) has float certificates only: thm1.sync stays numerical
-    from verify.model import builtin_model
+    from verify.systems.model import builtin_model
 
     ws = Workspace(Selection(builtin_model("paper"), [builtin_graph("star:40")],
                              default_cases([4.0], 0.0004)))
@@ -114,7 +115,7 @@ def test_a_graph_beyond_the_dense_cap_is_not_certified_per_case():
 
 
 def test_switching_the_proofs_off_keeps_the_verdicts(monkeypatch, paper_results):
-    from verify.model import builtin_model
+    from verify.systems.model import builtin_model
 
     monkeypatch.setenv("VERIFY_CERTIFY", "0")
     results = _run(_workspace(builtin_model("paper")), ("are.P", "thm1.theta", "thm2.V0"))
@@ -138,7 +139,7 @@ def test_a_proof_decides_where_the_float_enumeration_fails(monkeypatch):
     # oscillators, A = [[0, 1e7], [-1e7, 0]]): inconclusive in floating point, never
     # violated; the proof in ball arithmetic decides
     from proofs import riccati as proof
-    from verify.model import builtin_model
+    from verify.systems.model import builtin_model
 
     monkeypatch.setattr(proof, "_uniqueness", lambda *args: (4, 0, True))
     res = claims.REGISTRY["are.P"].check(_workspace(builtin_model("paper")))
@@ -171,7 +172,7 @@ def test_a_robustly_stable_agent_gets_the_graph_free_argument_proved(monkeypatch
     Hurwitz in ball arithmetic covers Re mu <= 0 for the argument instead (the claim itself
     is then numerical: it rests on a hypothesis decided in floating point)."""
     from conftest import make_model
-    from verify import conditions
+    from verify.numerics import conditions
 
     model = make_model([[0.0, 1.0], [-1.0, -0.5]], [[0.0], [1.0]])
     res = _run(_workspace(model, rhos=(4.0,)), ("thm1.hurwitz_T2",))["thm1.hurwitz_T2"]
@@ -191,8 +192,8 @@ def test_a_robustly_stable_agent_gets_the_graph_free_argument_proved(monkeypatch
 @pytest.mark.parametrize("flag, text", [("--rho", "1e300"), ("--rho", "4,1e-120"),
                                         ("--delta", "1e-300"), ("--delta", "1e300")])
 def test_rho_and_delta_that_overflow_float64_are_refused(flag, text):
-    from verify.errors import InputError
-    from verify.workspace import parse_delta, parse_rho_list
+    from verify.core.errors import InputError
+    from verify.claims.workspace import parse_delta, parse_rho_list
 
     with pytest.raises(InputError, match=flag):
         (parse_rho_list if flag == "--rho" else parse_delta)(text)

@@ -11,10 +11,12 @@ import pytest
 import scipy.linalg as sla
 from flint import arb, arb_mat, fmpq, fmpq_mat
 
-from verify import certify, certify_loops, certify_lyapunov, certify_riccati, riccati
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.workspace import Workspace, default_selection
+from verify import certify
+from verify.certify import certify_loops, certify_lyapunov, certify_riccati
+from verify.numerics import riccati
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.claims.workspace import Workspace, default_selection
 
 
 @pytest.fixture(scope="module")

@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from verify import certify, certify_norms, certify_w2, norms
-from verify.errors import ProofLimit
-from verify.graph import builtin_graph
-from verify.lyapunov import hurwitz_certificate
-from verify.model import builtin_model
+from verify import certify
+from verify.certify import certify_norms, certify_w2
+from verify.numerics import norms
+from verify.core.errors import ProofLimit
+from verify.systems.graph_families import builtin_graph
+from verify.numerics.lyapunov import hurwitz_certificate
+from verify.systems.model import builtin_model
 
 pytest.importorskip("flint")
 

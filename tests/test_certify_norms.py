@@ -1,14 +1,15 @@
-"""Norm enclosures (verify.certify_norms, verify.certify_w2): each must contain the value of
-independent methods (closed forms, python-control, the float routines, a dense sweep), be
+"""Norm enclosures (verify.certify.certify_norms, verify.certify.certify_w2): each must contain the
+value of independent methods (closed forms, python-control, the float routines, a dense sweep), be
 tight where the problem is well conditioned, and refuse what is false."""
 
 import numpy as np
 import pytest
 
-from verify import certify_norms as cn
-from verify import certify_w2, norms
-from verify.graph import builtin_graph
-from verify.model import builtin_model
+from verify.certify import certify_norms as cn
+from verify.certify import certify_w2
+from verify.numerics import norms
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
 
 pytest.importorskip("flint")
 

@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 
 from proofs import bound_proofs, theorem2_h2
-from verify import (certify, certify_constants, certify_gain, certify_loops, certify_norms,
-                    certify_riccati, certify_w2, claims, norms, riccati)
+from verify import certify, claims
+from verify.certify import (certify_constants, certify_gain, certify_loops, certify_norms,
+                            certify_riccati, certify_w2)
+from verify.numerics import norms
 from verify.claims import Case, Result, Rigor, Verdict
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 pytest.importorskip("flint")
 claims.load_all()

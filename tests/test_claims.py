@@ -6,8 +6,8 @@ import pytest
 
 from verify import claims
 from verify.claims import Case, Claim, Result, Rigor, Verdict
-from verify.errors import SolverError
-from verify.tolerances import DEFAULT
+from verify.core.errors import SolverError
+from verify.core.tolerances import DEFAULT
 
 H, V, I, NA = Verdict.HOLDS, Verdict.VIOLATED, Verdict.INCONCLUSIVE, Verdict.NOT_APPLICABLE
 

@@ -167,7 +167,7 @@ def test_the_same_graph_twice_is_refused(tmp_path, capsys):
 
 
 def test_distinct_graphs_names_and_keys():
-    from verify.graph import Graph
+    from verify.systems.graph import Graph
 
     a, b, c = (Graph.from_edges(3, e) for e in ([(2, 1), (3, 2)], [(2, 1), (3, 1)],
                                                [(2, 1), (3, 1, 2.0)]))
@@ -179,7 +179,7 @@ def test_distinct_graphs_names_and_keys():
 
 
 def test_norms_without_spanning_tree_is_not_applicable(capsys):
-    from verify.graph import builtin_graph
+    from verify.systems.graph_families import builtin_graph
 
     code, doc = norms_doc(capsys, "--graph", "nospan:5:1")
     (rec,) = doc["records"]

@@ -1,7 +1,7 @@
-"""The solvability conditions (verify.conditions, proofs/conditions.py) and their necessity
-(proofs/necessity.py): built-in models satisfy every condition, each fixture fails the one it
-is built to fail (not_applicable, with a reason naming the cause), and the necessity witnesses
-are checked together with negative controls."""
+"""The solvability conditions (verify.numerics.conditions, proofs/conditions.py) and their
+necessity (proofs/necessity.py): built-in models satisfy every condition, each fixture fails the
+one it is built to fail (not_applicable, with a reason naming the cause), and the necessity
+witnesses are checked together with negative controls."""
 
 from fractions import Fraction
 from pathlib import Path
@@ -9,11 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from verify import claims, conditions
+from verify import claims
+from verify.numerics import conditions, conditions_exact
 from verify.claims import Rigor, Verdict
-from verify.graph import Graph, builtin_graph
-from verify.model import BUILTIN_MODEL_NAMES, builtin_model, load_model
-from verify.workspace import Selection, Workspace, default_cases, default_selection
+from verify.systems.graph import Graph
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import BUILTIN_MODEL_NAMES, builtin_model
+from verify.systems.model_io import load_model
+from verify.claims.workspace import Selection, Workspace, default_cases, default_selection
 
 from conftest import make_model
 
@@ -197,7 +200,7 @@ def test_zeros_of_tall_and_square_systems(name):
     assert z["left_invertible"]
     assert len(z["zeros"]) == len(expected)
     assert matched_distance(z["zeros"], expected) < 1e-10
-    exact = conditions._exact_zero_poly(A, E, C)
+    exact = conditions_exact._exact_zero_poly(A, E, C)
     assert len(exact) - 1 == len(expected)  # degree of the exact zero polynomial
 
 
@@ -273,37 +276,39 @@ def test_necessity_claims_hold_on_the_default_selection(default_results):
 
 def test_uncontrollable_witness_identity_and_negative_control():
     from proofs import necessity as nec
+    from proofs import necessity_modes as necm
 
     paper = builtin_model("paper")
     graph = builtin_graph("paper-N3")
     for lam in (0.0, 1.0):
         model, q = nec.uncontrollable_witness(paper, lam)
-        check = nec.check_uncontrollable_mode(model, q, lam, graph)
+        check = necm.check_uncontrollable_mode(model, q, lam, graph)
         assert check["witness"] and check["exact"]
         assert all(r["residual"] == 0.0 for r in check["loops"])
     # Negative controls: e3 is a left eigenvector of the paper's A (lambda = 0) but a
     # controllable one (e3'B = 1); a perturbed witness vector is not an eigenvector.
     q = np.array([0.0, 0.0, 1.0])
-    rejected = nec.check_uncontrollable_mode(paper, q, 0.0, graph)
+    rejected = necm.check_uncontrollable_mode(paper, q, 0.0, graph)
     assert not rejected["witness"] and rejected["coupling"] == 1.0
     assert all(r["residual"] > 0 for r in rejected["loops"])
     model, q = nec.uncontrollable_witness(paper, 0.0)
     perturbed = q + 1e-3 * np.eye(4)[0]
-    assert not nec.check_uncontrollable_mode(model, perturbed, 0.0, graph)["witness"]
+    assert not necm.check_uncontrollable_mode(model, perturbed, 0.0, graph)["witness"]
 
 
 def test_unobservable_witness_identity_and_negative_control():
     from proofs import necessity as nec
+    from proofs import necessity_modes as necm
 
     paper = builtin_model("paper")
     graph = builtin_graph("paper-N20")
     model, v = nec.unobservable_witness(paper, 1.0)
-    check = nec.check_unobservable_mode(model, v, 1.0, graph)
+    check = necm.check_unobservable_mode(model, v, 1.0, graph)
     assert check["witness"] and check["exact"]
     assert conditions.detectable(model.A, model.C).holds is False
     assert conditions.stabilizable(model.A, model.B).holds is True
     # e1 is an eigenvector of the paper's A (lambda = 0) but observable (C e1 = 1).
-    rejected = nec.check_unobservable_mode(paper, np.eye(3)[0], 0.0, graph)
+    rejected = necm.check_unobservable_mode(paper, np.eye(3)[0], 0.0, graph)
     assert not rejected["witness"] and rejected["coupling"] == 1.0
     assert all(r["class"] == "fails" for r in rejected["loops"])
 

@@ -1,5 +1,5 @@
 """The corrected Theorems 1 and 2 (proofs.corrected), the limits decided by argument
-(proofs.almost) and the lower bound that refutes a limit (verify.certify_lower): each
+(proofs.almost) and the lower bound that refutes a limit (verify.certify.certify_lower): each
 headline number two ways, with negative controls only these steps reject."""
 
 import numpy as np
@@ -7,11 +7,13 @@ import pytest
 import scipy.linalg as sla
 
 from proofs import corrected
-from verify import certify_lower, claims, norms
+from verify.certify import certify_lower
+from verify import claims
+from verify.numerics import norms
 from verify.claims import Rigor, Verdict
-from verify.graph import builtin_graph
-from verify.model import AgentModel, builtin_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import AgentModel, builtin_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 from conftest import make_model
 

@@ -12,11 +12,13 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from verify import design, design_search, protocols, riccati
-from verify.errors import InputError, SolverError
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.workspace import Selection, Workspace
+from verify import design, design_search
+from verify.systems import protocols
+from verify.numerics import riccati
+from verify.core.errors import InputError, SolverError
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.claims.workspace import Selection, Workspace
 
 # The independent H2 (python-control, original coordinates) must agree with the module's to
 # this relative accuracy: both are accurate to ~1e-10 here, far inside every margin tested.
@@ -37,7 +39,7 @@ def n3(ws):
 def independent_h2(protocol, graph, rho, delta=None, Q=None):
     """(||T_{w x-bar}||_H2, max over pairs of ||T_{w (x_i - x_j)}||_H2) by python-control on
     the sync-error realization (x-bar, chi-bar[, x-tilde]), P from scipy's CARE, Q_rho from
-    the CARE route of verify.riccati (or the given Q where float64's CARE is refused): no
+    the CARE route of verify.numerics.riccati (or the given Q where float64's CARE is refused): no
     Gramian, coordinates or cache of verify.design."""
     model = builtin_model("paper")
     A, B = model.A, model.B
@@ -62,7 +64,8 @@ def _value(out, output):
 
 
 def grid_point_below(protocol, rho):
-    grid = design_search.rho_grid(design_search.GRID_PER_DECADE[protocol], design_search.SCAN_CAP[protocol])
+    grid = design_search.rho_grid(design_search.GRID_PER_DECADE[protocol],
+                                  design_search.SCAN_CAP[protocol])
     return max(g for g in grid if g < rho)
 
 
@@ -156,7 +159,8 @@ def test_refine_closes_the_bracket_on_synthetic_curves(wiggle):
     k = next(k for k, r in enumerate(grid) if 2.0 / np.sqrt(r) * (
         1 + wiggle * np.sin(3 * np.log(r))) < gamma)
     lo, hi = at(grid[k - 1]), at(grid[k])
-    assert design_search.meets(lo, "x-bar", gamma) is False and design_search.meets(hi, "x-bar", gamma)
+    assert design_search.meets(lo, "x-bar", gamma) is False
+    assert design_search.meets(hi, "x-bar", gamma)
     lo, hi, steps = design_search.refine(at, lo, hi, "x-bar", gamma, rel_tol=1e-6)
     assert hi.value("x-bar") < gamma <= lo.value("x-bar")
     assert hi.rho / lo.rho - 1 <= 1e-6
@@ -182,7 +186,8 @@ def test_a_bad_bracket_is_refused():
 
 
 def test_in_band_gamma_is_not_counted_as_met():
-    p = design_search.H2Point(1.0, None, None, 0.1, (0.099, 0.101), 0.1, (0.099, 0.101), (1, 2), "")
+    p = design_search.H2Point(1.0, None, None, 0.1, (0.099, 0.101), 0.1, (0.099, 0.101),
+                              (1, 2), "")
     assert design_search.meets(p, "x-bar", 0.1) is None
     assert design_search.meets(p, "pairwise", 0.2) is True
     assert design_search.meets(p, "pairwise", 0.05) is False

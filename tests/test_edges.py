@@ -9,9 +9,10 @@ import scipy.linalg as sla
 
 from verify import claims
 from verify.claims import Rigor, Verdict
-from verify.graph import Graph, builtin_graph
-from verify.model import AgentModel, builtin_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph import Graph
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import AgentModel, builtin_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 claims.load_all()
 

@@ -1,4 +1,4 @@
-"""The exact root location of verify.exact_spectrum: known polynomials, independent checks
+"""The exact root location of verify.numerics.exact_spectrum: known polynomials, independent checks
 against sympy (numerical roots far from the axis, Sturm counts, exact characteristic
 polynomials), real parts far below float64, and the limit where it gives up."""
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import sympy
 
-from verify import exact_spectrum as ex
+from verify.numerics import exact_spectrum as ex
 
 S = sympy.Symbol("s")
 

@@ -13,9 +13,11 @@ from hypothesis import strategies as st
 
 from verify import claims
 from verify.claims import Verdict
-from verify.graph import Graph, builtin_graph
-from verify.model import builtin_model, load_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph import Graph
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.systems.model_io import load_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 from conftest import make_model
 
@@ -140,7 +142,7 @@ def graphs(draw):
           suppress_health_check=[HealthCheck.too_slow])
 @given(models(), graphs())
 def test_generated_inputs_never_raise(model, graph):
-    from verify.errors import InputError
+    from verify.core.errors import InputError
 
     A, B, C, E = model
     try:
@@ -166,7 +168,8 @@ def test_a_planted_exception_inside_a_check_is_an_internal_error_exit_4(monkeypa
                                                                          exc):
     """A bug that raises inside a condition's check is an internal error (exit 4), whatever
     its type: it used to read 'the check could not complete' (inconclusive, exit 3)."""
-    from verify import cli, conditions
+    from verify import cli
+    from verify.numerics import conditions
 
     def broken(*args, **kwargs):
         raise exc
@@ -179,8 +182,9 @@ def test_a_planted_exception_inside_a_check_is_an_internal_error_exit_4(monkeypa
 
 
 def test_a_named_limit_inside_a_check_is_inconclusive_exit_3(monkeypatch, capsys):
-    from verify import cli, conditions
-    from verify.errors import SolverError
+    from verify import cli
+    from verify.numerics import conditions
+    from verify.core.errors import SolverError
 
     def limit(*args, **kwargs):
         raise SolverError("the ordered Schur form did not converge")

@@ -1,4 +1,4 @@
-"""The report's figures (verify.figures): what is drawn is what the results document holds.
+"""The report's figures (verify.report.figures): what is drawn is what the results document holds.
 
 Two documents: ``tests/data/results_paper.json``, the bound claims (but thm1.h2_T3_B),
 thm1.W2 and are.Q of a real default run (``verify run --json``, per-case diagnostics the
@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from verify import figures
-from verify.errors import InputError
-from verify.figures_common import NameRegistry, num, safe_name
+from verify.report import figures
+from verify.core.errors import InputError
+from verify.report.figures_common import NameRegistry, num, safe_name
 
 DATA = Path(__file__).parent / "data" / "results_paper.json"
 #: The bound claims of the stored document (thm1.h2_T3_B is drawn live below).
@@ -105,7 +105,7 @@ def test_real_crossing_line_is_the_tail_crossing(real, real_doc, cid):
 def test_real_extrapolation_reaches_the_crossing_where_the_cases_stop_short(real, real_doc):
     """paper-N20, thm1.bound_M: the crossing (4.4e6) is past the ladder (1e6): both fitted
     lines are extrapolated, and they meet at the tail's crossing rho (computed here from the
-    drawn lines, independently of verify.tail's formula)."""
+    drawn lines, independently of verify.claims.tail's formula)."""
     panel = real["thm1.bound_M-paper-N20"].data["panels"]["x-bar"]
     ext = panel["extrapolated"]
     assert ext is not None and max(ext["rho"]) > panel["crossing_rho"] > 1e6
@@ -384,10 +384,10 @@ def test_live_claims_are_drawn(tmp_path):
     """What the current code writes (thm1.h2_T3_B and thm1.W2 on paper-N3, through the
     document's JSON rule) is what the figures draw."""
     from proofs import theorem1_h2
-    from verify.graph import builtin_graph
-    from verify.model import builtin_model
+    from verify.systems.graph_families import builtin_graph
+    from verify.systems.model import builtin_model
     from verify.report import to_json
-    from verify.workspace import Selection, Workspace, default_cases
+    from verify.claims.workspace import Selection, Workspace, default_cases
 
     ws = Workspace(Selection(builtin_model("paper"), [builtin_graph("paper-N3")],
                              default_cases([4.0, 10.0])))
@@ -406,8 +406,8 @@ def test_live_claims_are_drawn(tmp_path):
 def test_a_flat_w2_curve_is_drawn_flat_not_zoomed_onto_its_noise():
     # the oscillator's rho ||T2^-1|| is constant to 2e-6: an axis fitted to the data showed
     # the enclosures' width as a jagged curve with an offset label (seen by a new user)
-    from verify import figures_misc
-    from verify.figure_files import new_figure
+    from verify.report import figures_misc
+    from verify.report.figure_files import new_figure
 
     ax = new_figure().add_subplot()
     values = [1.7371823, 1.7371800, 1.7371827]

@@ -1,7 +1,8 @@
 """The Remark's rho*: where A - rho BB'P is Hurwitz for rho in (0, 1], proved from the
-Routh-Hurwitz determinants as polynomials in rho with ball coefficients (verify.certify_gain),
-and thm1.rho_range decided at rho*, not on a grid. Each headline number two ways (the closed
-form 3 - 2 sqrt 2, the float pencil), and negative controls that only the proof rejects."""
+Routh-Hurwitz determinants as polynomials in rho with ball coefficients
+(verify.certify.certify_gain), and thm1.rho_range decided at rho*, not on a grid. Each headline
+number two ways (the closed form 3 - 2 sqrt 2, the float pencil), and negative controls that only
+the proof rejects."""
 
 from pathlib import Path
 
@@ -9,11 +10,13 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from verify import certify_gain, certify_riccati, claims
+from verify.certify import certify_gain, certify_riccati
+from verify import claims
 from verify.claims import Rigor, Verdict
-from verify.graph import builtin_graph
-from verify.model import AgentModel, builtin_model, load_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.systems.model_io import load_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 DATA = Path(__file__).parent / "data" / "models"
 claims.load_all()
@@ -119,7 +122,7 @@ def test_rho_range_holds_for_every_rho_when_rho_star_is_0():
 def test_without_the_proof_the_float_boundary_decides_numerically(monkeypatch):
     """With P not proved the proof is not attempted: the float pencil finds the chain's rho*
     below the grid, and a float certificate just under it decides, numerical."""
-    from verify.workspace import Workspace as W
+    from verify.claims.workspace import Workspace as W
 
     monkeypatch.setattr(W, "P_certified", lambda self: certify_riccati.switched_off("x"))
     res = workspace(load_model(str(DATA / "slow_chain.toml")))["thm1.rho_range"]

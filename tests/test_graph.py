@@ -1,4 +1,4 @@
-"""Tests of verify.graph: matrices, spanning trees, built-ins, loaders, bad input."""
+"""Tests of verify.systems.graph: matrices, spanning trees, built-ins, loaders, bad input."""
 
 import json
 import math
@@ -14,8 +14,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
-from verify.errors import InputError
-from verify.graph import BUILTIN_GRAPH_NAMES, Graph, builtin_graph, load_graph
+from verify.core.errors import InputError
+from verify.systems.graph_families import BUILTIN_GRAPH_NAMES, builtin_graph
+from verify.systems.graph import Graph
+from verify.systems.graph_io import load_graph
 
 SMALL = ["paper-N3", "paper-N20", "path:4", "ring:5", "star:4", "complete:4", "random:7:3",
          "nospan:6:1", "random:2:0", "nospan:2:0"]
@@ -551,8 +553,8 @@ def test_key_is_the_content_not_the_name():
 
 def test_workspace_caches_by_content_not_name():
     """Two from_edges graphs with the default name used to share one H2 norm."""
-    from verify.model import builtin_model
-    from verify.workspace import Selection, Workspace, default_cases
+    from verify.systems.model import builtin_model
+    from verify.claims.workspace import Selection, Workspace, default_cases
 
     path3 = Graph.from_edges(3, [(2, 1), (3, 2)])
     star3 = Graph.from_edges(3, [(2, 1), (3, 1)])

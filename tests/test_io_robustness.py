@@ -16,10 +16,11 @@ import jsonschema
 import numpy as np
 import pytest
 
-from verify import cli, report
+from verify import cli
+from verify import report
 from verify.claims import Case, Claim, Result, Rigor, Verdict
-from verify.errors import InputError
-from verify.workspace import default_selection
+from verify.core.errors import InputError
+from verify.claims.workspace import default_selection
 
 INF, NAN = float("inf"), float("nan")
 

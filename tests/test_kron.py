@@ -1,4 +1,4 @@
-"""The Kronecker-structured route (verify.kron*) against the dense reference."""
+"""The Kronecker-structured route (verify.structured.kron*) against the dense reference."""
 
 import dataclasses
 
@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from verify import kron, kron_check, kron_hinf, kron_norms, kron_solve, norms
-from verify.graph import builtin_graph
-from verify.lyapunov import hurwitz_certificate
-from verify.model import builtin_model
-from verify.records import pairwise_h2
-from verify.tolerances import DEFAULT
-from verify.workspace import Workspace, default_selection
+from verify.structured import kron, kron_check, kron_hinf, kron_norms, kron_solve
+from verify.numerics import norms
+from verify.systems.graph_families import builtin_graph
+from verify.numerics.lyapunov import hurwitz_certificate
+from verify.systems.model import builtin_model
+from verify.claims.records import pairwise_h2
+from verify.core.tolerances import DEFAULT
+from verify.claims.workspace import Workspace, default_selection
 
 GRAPHS = ["paper-N3", "paper-N20", "random:25:3", "path:12", "star:15", "ring:10",
           "complete:8"]
@@ -26,7 +27,7 @@ def _ws(spec, model=None):
 
 def _shifted_paper(shift):
     """The paper's agent with A + shift I (eigenvalues at +shift: outside the theorem)."""
-    from verify.model import AgentModel
+    from verify.systems.model import AgentModel
 
     p = builtin_model("paper")
     return AgentModel.from_matrices(p.A + shift * np.eye(p.n), p.B, p.C, p.E,

@@ -1,4 +1,5 @@
-"""Tests of Lemma 1 (LbarL): verify.laplacian_exact and the claims lemma1.spectrum, lemma1.
+"""Tests of Lemma 1 (LbarL): verify.numerics.laplacian_exact and the claims
+lemma1.*.
 
 Small parameters throughout (identity N <= 4, sweep N <= 3 plus a sample of N = 4, graphs up
 to N = 100); the default parameters of ``verify run`` are exercised by the command itself.
@@ -17,12 +18,16 @@ from networkx.algorithms.tree.branchings import ArborescenceIterator
 
 from proofs import lemma1
 from verify import claims
-from verify import laplacian_exact as lx
+from verify.numerics import laplacian_exact as lx
+from verify.numerics import laplacian_float as lf
+from verify.numerics import laplacian_cache as lc
+from verify.numerics import laplacian_sweep as ls
 from verify.claims import Verdict
-from verify.graph import Graph, builtin_graph
-from verify.model import builtin_model
-from verify.tolerances import DEFAULT
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph import Graph
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.core.tolerances import DEFAULT
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 #: Labelled digraphs on N nodes with a directed spanning tree (a "source"), OEIS A003028.
 DIGRAPHS_WITH_SOURCE = {2: 3, 3: 51, 4: 3614}
@@ -89,7 +94,7 @@ def test_identity_rejects_a_wrong_lbar(N, reducer):
 
 @pytest.mark.parametrize("N", [2, 3])
 def test_full_sweep_counts(N):
-    record = lx.sweep_digraphs(N)
+    record = ls.sweep_digraphs(N)
     total = 1 << (N * (N - 1))
     assert record["complete"] and record["graphs"] == total
     assert record["with_tree"] == DIGRAPHS_WITH_SOURCE[N]
@@ -105,7 +110,7 @@ def test_full_sweep_counts(N):
 
 
 def test_sampled_sweep_of_four_nodes():
-    record = lx.sweep_digraphs(4, sample=SAMPLE_N4, seed=SAMPLE_SEED)
+    record = ls.sweep_digraphs(4, sample=SAMPLE_N4, seed=SAMPLE_SEED)
     assert not record["complete"]
     assert SAMPLE_N4 <= record["graphs"] <= SAMPLE_N4 + 2
     assert record["agree"] == record["trees_match"] == record["sympy_match"] == record["graphs"]
@@ -115,39 +120,39 @@ def test_sampled_sweep_of_four_nodes():
 def test_det_of_paper_graph_by_hand():
     # paper-N3: a21 = a32 = 1; Lbar = [[0, a32], [-a21, a21 + a32]], det = a21 a32.
     graph = builtin_graph("paper-N3")
-    pairs = lx._pairs(3)
-    det = lx.lbar_det_poly(3, present_edges(graph))
+    pairs = ls._pairs(3)
+    det = ls.lbar_det_poly(3, present_edges(graph))
     assert det == {tuple(sorted((pairs.index((1, 0)), pairs.index((2, 1))))): 1}
 
 
 def test_tree_orientation_star_and_path():
     # star:4 (everybody hears node 1) has exactly one spanning tree: root 1, all edges 1 -> i.
-    pairs = lx._pairs(4)
-    star = lx.spanning_trees(4, present_edges(builtin_graph("star:4")))
+    pairs = ls._pairs(4)
+    star = ls.spanning_trees(4, present_edges(builtin_graph("star:4")))
     assert star == {tuple(sorted(pairs.index((i, 0)) for i in (1, 2, 3)))}
-    ring = lx.spanning_trees(4, present_edges(builtin_graph("ring:4")))
+    ring = ls.spanning_trees(4, present_edges(builtin_graph("ring:4")))
     assert len(ring) == 4  # one per root: drop the edge into the root
 
 
 @pytest.mark.parametrize("mask", [0, 1, 77, 1234, 2047, 3000, 4095])
 def test_trees_against_networkx_arborescences(mask):
     """Third way of counting trees: networkx on the information-flow digraph (j -> i)."""
-    pairs = lx._pairs(4)
+    pairs = ls._pairs(4)
     present = [p for k, p in enumerate(pairs) if mask >> k & 1]
     flow = nx.DiGraph([(j, i) for i, j in present])
     flow.add_nodes_from(range(4))
     count = networkx_arborescences(flow)
-    assert count == len(lx.spanning_trees(4, present)) == len(lx.lbar_det_poly(4, present))
-    assert lx.reaches_all(4, present) == (count > 0)
+    assert count == len(ls.spanning_trees(4, present)) == len(ls.lbar_det_poly(4, present))
+    assert ls.reaches_all(4, present) == (count > 0)
 
 
 @pytest.mark.parametrize("spec", ["random:4:3", "complete:4", "ring:4"])
 def test_det_poly_evaluates_to_the_exact_determinant(spec):
     """det(L-bar) two ways: the polynomial at the weights vs flint's integer determinant."""
     graph = builtin_graph(spec)
-    pairs = lx._pairs(graph.N)
+    pairs = ls._pairs(graph.N)
     weights = {pairs.index((i - 1, j - 1)): Fraction(w) for i, j, w in graph.edges()}
-    det = lx.lbar_det_poly(graph.N, present_edges(graph))
+    det = ls.lbar_det_poly(graph.N, present_edges(graph))
     value = sum(c * np.prod([weights[k] for k in mono], dtype=object)
                 for mono, c in det.items())
     rows, scale = lx.exact_laplacian(graph)
@@ -162,14 +167,14 @@ def test_det_poly_evaluates_to_the_exact_determinant(spec):
                          ids=["nospan:5:1", "two-sources"])
 def test_without_spanning_tree_zero_is_an_eigenvalue_of_lbar(graph):
     assert not graph.has_spanning_tree()
-    assert lx.lbar_det_poly(graph.N, present_edges(graph)) == {}
+    assert ls.lbar_det_poly(graph.N, present_edges(graph)) == {}
     check = lx.exact_similarity(graph)
     assert check.similarity  # the identity holds regardless ...
     assert check.det_nonzero is False  # ... but det(L-bar) = 0 exactly
     rows, scale = lx.exact_laplacian(graph)
-    L = lx.rounded(rows, scale, graph.N)
-    Lbar = lx.rounded(check.candidate, scale, graph.N - 1)
-    spectral = lx.spectral_comparison(L, Lbar, DEFAULT.definiteness_factor)
+    L = lf.rounded(rows, scale, graph.N)
+    Lbar = lf.rounded(check.candidate, scale, graph.N - 1)
+    spectral = lf.spectral_comparison(L, Lbar, DEFAULT.definiteness_factor)
     assert spectral.smallest_lbar_eig <= spectral.bound_Lbar  # 0 in spec(L-bar), in float
     case = lemma1.numeric_case(graph, DEFAULT, "selection")
     assert case.verdict is Verdict.NOT_APPLICABLE
@@ -200,9 +205,9 @@ def test_wrong_lbar_is_detected_in_float(reducer):
     """
     graph = builtin_graph("random:30:1")
     rows, scale = lx.exact_laplacian(graph)
-    L = lx.rounded(rows, scale, graph.N)
-    wrong = lx.rounded(reducer(rows, graph.N - 1), scale, graph.N - 1)
-    spectral = lx.spectral_comparison(L, wrong, DEFAULT.definiteness_factor)
+    L = lf.rounded(rows, scale, graph.N)
+    wrong = lf.rounded(reducer(rows, graph.N - 1), scale, graph.N - 1)
+    spectral = lf.spectral_comparison(L, wrong, DEFAULT.definiteness_factor)
     assert not spectral.within
 
 
@@ -238,7 +243,7 @@ def test_exact_lbar_equals_the_toolkit_lbar_on_integer_weights():
     graph = builtin_graph("paper-N20")
     rows, scale = lx.exact_laplacian(graph)
     assert scale == 1
-    exact = lx.rounded(lx.paper_reduction(rows, graph.N - 1), scale, graph.N - 1)
+    exact = lf.rounded(lx.paper_reduction(rows, graph.N - 1), scale, graph.N - 1)
     assert np.array_equal(exact, graph.reduced_laplacian())
 
 
@@ -246,9 +251,9 @@ def test_float_comparison_matches_exact_eigenvalues_of_a_jordan_block():
     """path:N: L-bar is one Jordan block at 1, the float eigenvalues scatter like eps^(1/n)."""
     graph = builtin_graph("path:8")
     rows, scale = lx.exact_laplacian(graph)
-    Lbar = lx.rounded(lx.paper_reduction(rows, graph.N - 1), scale, graph.N - 1)
+    Lbar = lf.rounded(lx.paper_reduction(rows, graph.N - 1), scale, graph.N - 1)
     values, vectors = np.linalg.eig(Lbar)
-    bound, kind, _, _ = lx.eigenvalue_bound(Lbar, values, vectors, DEFAULT.definiteness_factor)
+    bound, kind, _, _ = lf.eigenvalue_bound(Lbar, values, vectors, DEFAULT.definiteness_factor)
     assert kind == "bhatia-elsner-krause"
     assert np.abs(values - 1.0).max() <= bound  # the exact spectrum is {1} (n times)
 
@@ -270,26 +275,26 @@ def test_exact_check_on_random_weighted_digraphs(data):
 
 
 def test_cache_hit_and_corrupt_file(tmp_path):
-    first, info = lx.sweep_cached(3, tmp_path)
+    first, info = lc.sweep_cached(3, tmp_path)
     assert info["hit"] == {2: False, 3: False}
     path = tmp_path / info["path"].rsplit("/", 1)[-1]
     assert path.exists()
-    again, info = lx.sweep_cached(3, tmp_path)
+    again, info = lc.sweep_cached(3, tmp_path)
     assert info["hit"] == {2: True, 3: True} and again == first
     path.write_text("{not json", encoding="utf-8")
-    redone, info = lx.sweep_cached(3, tmp_path)
+    redone, info = lc.sweep_cached(3, tmp_path)
     assert info["hit"] == {2: False, 3: False} and "ignored" in info["note"]
     assert [r["with_tree"] for r in redone] == [r["with_tree"] for r in first]
     data = json.loads(path.read_text(encoding="utf-8"))  # rewritten, valid again
     data["sweeps"]["3"]["graphs"] = 65  # a tampered record is not trusted
     path.write_text(json.dumps(data), encoding="utf-8")
-    _, info = lx.sweep_cached(3, tmp_path)
+    _, info = lc.sweep_cached(3, tmp_path)
     assert info["hit"] == {2: True, 3: False} and "N=3" in info["note"]
 
 
 def test_cache_dir_follows_xdg(monkeypatch, tmp_path):
-    monkeypatch.setenv(lx.CACHE_ENV, str(tmp_path))
-    assert lx.cache_dir() == tmp_path / lx.CACHE_SUBDIR
+    monkeypatch.setenv(lc.CACHE_ENV, str(tmp_path))
+    assert lc.cache_dir() == tmp_path / lc.CACHE_SUBDIR
 
 
 # ----------------------------------------------------------------------------- end to end

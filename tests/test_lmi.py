@@ -1,6 +1,6 @@
 """LMI cross-checks: known optima, the Gramian / Hamiltonian methods, fail-closed statuses.
 
-Accuracies asserted here were measured (module docstring of verify.lmi): with Clarabel's
+Accuracies asserted here were measured (module docstring of verify.numerics.lmi): with Clarabel's
 tolerances at 1e-9 the worst relative disagreement over 80 random systems was 2.5e-9 for
 both H2^2 and H-infinity; the tests allow 1e-7.
 """
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy import linalg
 
-from verify import lmi, norms
-from verify.errors import InputError
+from verify.numerics import lmi, norms
+from verify.core.errors import InputError
 
 from conftest import random_stable
 

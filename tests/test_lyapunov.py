@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from verify.graph import builtin_graph
-from verify.lyapunov import hurwitz_certificate
+from verify.systems.graph_families import builtin_graph
+from verify.numerics.lyapunov import hurwitz_certificate
 
 
 def test_stable_with_decay_bound():

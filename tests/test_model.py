@@ -1,4 +1,5 @@
-"""Tests of verify.model: the agent model, its built-ins, file loading and python-control."""
+"""Tests of verify.systems.model: the agent model, its built-ins, file loading and
+python-control."""
 
 import copy
 import io
@@ -20,14 +21,10 @@ import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from verify.errors import InputError
-from verify.model import (
-    BUILTIN_MODEL_NAMES,
-    MODEL_FILE_SUFFIXES,
-    AgentModel,
-    builtin_model,
-    load_model,
-)
+from verify.core.errors import InputError
+from verify.systems.model import (BUILTIN_MODEL_NAMES, MODEL_FILE_SUFFIXES, AgentModel,
+                                  builtin_model)
+from verify.systems.model_io import load_model
 
 DATA = Path(__file__).parent / "data" / "models"
 PAPER = dict(A=[[0, 1, 0], [0, 0, 1], [0, 0, 0]], B=[[0], [0], [1]], C=[[1, 0, 0]],
@@ -544,17 +541,17 @@ def test_mat_specifics(tmp_path):
 
 
 def test_size_limits(tmp_path, monkeypatch):
-    import verify.model
+    import verify.systems.model
 
     big = tmp_path / "big.json"
     with big.open("wb") as handle:
-        handle.truncate(verify.model._MAX_BYTES + 1)  # sparse file: nothing is written
+        handle.truncate(verify.systems.model._MAX_BYTES + 1)  # sparse file: nothing is written
     raises_for(f"model file {big}", str(big), call=load_model, match="at most")
     bomb = tmp_path / "bomb.npz"  # small file, large arrays once decompressed
     np.savez_compressed(bomb, A=np.zeros((60, 60)), B=np.zeros((60, 1)), E=np.zeros((60, 1)))
     limit = bomb.stat().st_size + 1
     assert limit < 60 * 60 * 8
-    monkeypatch.setattr(verify.model, "_MAX_BYTES", limit)
+    monkeypatch.setattr(verify.systems.model, "_MAX_BYTES", limit)
     raises_for(f"model file {bomb}", str(bomb), call=load_model, match="larger than")
 
 
@@ -583,8 +580,8 @@ def test_mat_files_that_crash_scipy_are_refused(tmp_path):
         paths[-1].write_bytes(raw)
     script = (
         "import sys\n"
-        "from verify.errors import InputError\n"
-        "from verify.model import load_model\n"
+        "from verify.core.errors import InputError\n"
+        "from verify.systems.model_io import load_model\n"
         "for path in sys.argv[1:]:\n"
         "    try:\n"
         "        load_model(path)\n"

@@ -10,14 +10,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from verify import claims, conditions
+from verify import claims
+from verify.numerics import conditions
 from verify.claims import Verdict
-from verify.graph import builtin_graph
-from verify.model import AgentModel, builtin_model, load_model
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import AgentModel, builtin_model
+from verify.systems.model_io import load_model
 from verify.report import to_json
-from verify.workspace import Selection, Workspace, default_cases
+from verify.claims.workspace import Selection, Workspace, default_cases
 from proofs import necessity as nec
+from proofs import necessity_modes as necm
 from proofs import necessity_limits as necl
+from proofs import necessity_disturbance as necd
 
 DATA = Path(__file__).parent / "data" / "models"
 NEC_IDS = ("nec.stabilizable", "nec.detectable", "nec.spanning_tree", "nec.closed_lhp",
@@ -116,7 +120,7 @@ def test_closed_lhp_one_certified_epsilon_witnesses_the_graph():
     exactly at the certificate's shift for eps = 0.1, so that eps cannot be decided; the
     smaller eps are certified unstable, which is all the argument needs: the claim holds,
     and the undecided eps is recorded, not counted."""
-    from verify.graph import Graph
+    from verify.systems.graph import Graph
 
     g = Graph.from_edges(5, [(2, 1, 1.0), (3, 2, 2.5), (4, 2, 0.5), (4, 3, 1.0), (5, 4, 3.0)],
                          name="user-tree")
@@ -230,14 +234,14 @@ def test_a_failing_models_mode_is_no_witness_on_a_model_that_satisfies_the_condi
     bad = fixture("cond_unstabilizable")
     (mode,) = nec.own_modes(bad.A, bad.B, "left", workspace(bad).tol)
     graph = builtin_graph("paper-N3")
-    assert nec.check_uncontrollable_mode(bad, mode["vector"], 0.0, graph)["witness"]
+    assert necm.check_uncontrollable_mode(bad, mode["vector"], 0.0, graph)["witness"]
     paper = builtin_model("paper")
-    check = nec.check_uncontrollable_mode(paper, mode["vector"], 0.0, graph, band=1e-3,
+    check = necm.check_uncontrollable_mode(paper, mode["vector"], 0.0, graph, band=1e-3,
                                           mode_tol=1e-8)
     assert not check["witness"] and check["coupling"] == 1.0
     # a perturbed vector is no left eigenvector, whatever the tolerance used for own modes
     perturbed = mode["vector"] + 1e-4 * np.eye(3)[0]
-    assert not nec.check_uncontrollable_mode(bad, perturbed, 0.0, graph, band=1e-3,
+    assert not necm.check_uncontrollable_mode(bad, perturbed, 0.0, graph, band=1e-3,
                                              mode_tol=1e-8)["witness"]
 
 
@@ -245,7 +249,7 @@ def test_a_stable_agent_is_not_certified_unstable_at_small_epsilon():
     # Negative control of nec.closed_lhp: A - I (Hurwitz) with its own P at eps = 1e-3.
     paper = builtin_model("paper")
     stable = AgentModel("paper-1I", paper.A - np.eye(3), paper.B, paper.C, paper.E)
-    from verify import riccati
+    from verify.numerics import riccati
 
     P = riccati.solve_P_checked(stable).X
     case = necl._epsilon_case(stable, P, builtin_graph("paper-N3"), 1e-3, workspace(stable).tol,
@@ -256,7 +260,7 @@ def test_a_stable_agent_is_not_certified_unstable_at_small_epsilon():
 def test_a_minimum_phase_model_admits_deltas():
     control = AgentModel("double-integrator, C = [1, 1]", nec.DI_A, nec.DI_B, nec.C_MINPHASE,
                          nec.DI_B)
-    answers, _ = necl.decided_admissibility_table(control, (2.0,), nec.DELTA_GRID,
+    answers, _ = necd.decided_admissibility_table(control, (2.0,), nec.DELTA_GRID,
                                                  workspace(control).tol)
     assert "yes" in answers[2.0]
 
@@ -281,7 +285,7 @@ def test_an_unexpected_exception_is_an_internal_error_result(monkeypatch):
     def broken(*args, **kwargs):
         raise KeyError("boom")
 
-    monkeypatch.setattr(nec, "tree_graphs", broken)
+    monkeypatch.setattr(necm, "tree_graphs", broken)
     result, = claims.run_claims([claims.REGISTRY["nec.stabilizable"]],
                                 workspace(builtin_model("paper")), gate_hypotheses=False)
     assert result.verdict is Verdict.INCONCLUSIVE

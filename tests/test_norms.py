@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy import integrate, linalg
 
-from verify import norms
-from verify.errors import UntrustworthyError
+from verify.numerics import norms
+from verify.core.errors import UntrustworthyError
 
 from conftest import random_stable
 

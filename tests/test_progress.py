@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from verify import progress
+from verify.core import progress
 
 
 class _Tty(io.StringIO):
@@ -65,8 +65,8 @@ def test_cli_is_quiet_off_a_terminal(capsys):
 
 
 def test_blas_thread_limit_from_the_environment(monkeypatch):
-    from verify import threads
-    from verify.errors import InputError
+    from verify.core import threads
+    from verify.core.errors import InputError
 
     monkeypatch.delenv(threads.ENV, raising=False)
     assert threads.blas_thread_limit() == 1
@@ -83,7 +83,7 @@ def test_blas_thread_limit_from_the_environment(monkeypatch):
 def test_the_limit_applies_inside_and_is_restored(monkeypatch):
     from threadpoolctl import threadpool_info
 
-    from verify import threads
+    from verify.core import threads
 
     # the tests themselves run under one thread (conftest), so ask for two here: the limit
     # must be what the variable says inside, and the outer one again after
@@ -98,7 +98,8 @@ def test_the_limit_applies_inside_and_is_restored(monkeypatch):
 
 
 def test_a_bad_thread_setting_is_one_error_line(monkeypatch, capsys):
-    from verify import cli, threads
+    from verify import cli
+    from verify.core import threads
 
     monkeypatch.setenv(threads.ENV, "zero")
     assert cli.main(["list"]) == 2

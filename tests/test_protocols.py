@@ -1,15 +1,16 @@
 """The closed loops: the reduction, equal transfer matrices, and the headline H2 norms
-computed by a construction independent of verify.protocols."""
+computed by a construction independent of verify.systems.protocols."""
 
 import control
 import numpy as np
 import pytest
 from scipy import integrate
 
-from verify import norms, protocols, riccati
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.records import pairwise_h2
+from verify.numerics import norms, riccati
+from verify.systems import protocols
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.claims.records import pairwise_h2
 
 GRAPHS = ["paper-N3", "ring:4", "path:5", "star:4", "random:6:3"]
 
@@ -126,8 +127,8 @@ def h2_by_frequency_integral(A, B, C):
 @pytest.mark.parametrize("protocol", ["full", "partial"])
 def test_headline_h2_paper_N3_rho4(protocol):
     """h2_xbar of the paper's example at rho = 4, delta = 0.0004, three independent ways:
-    the sync-error Gramian (verify.norms), python-control/slycot on the agent-level network
-    projected by Pi, and a frequency integral on the agent-level network."""
+    the sync-error Gramian (verify.numerics.norms), python-control/slycot on the agent-level
+    network projected by Pi, and a frequency integral on the agent-level network."""
     model, graph, rho, delta = builtin_model("paper"), builtin_graph("paper-N3"), 4.0, 0.0004
     P = riccati.solve_P_checked(model).X
     if protocol == "full":
@@ -173,7 +174,7 @@ def test_pairwise_matches_direct_outputs():
 
 
 def test_bad_protocol_and_rho():
-    from verify.errors import InputError
+    from verify.core.errors import InputError
     model, graph = builtin_model("paper"), builtin_graph("paper-N3")
     with pytest.raises(InputError, match="rho"):
         protocols.protocol1(model, graph, -1.0, np.eye(3))

@@ -8,9 +8,11 @@ import re
 
 import pytest
 
-from verify import report_doc
-from verify.errors import InputError
-from verify.figure_files import new_figure, save_figure
+from verify.report import report_doc
+from verify.report import report_folder
+from verify.report import report_html
+from verify.core.errors import InputError
+from verify.report.figure_files import new_figure, save_figure
 
 
 def claim(cid, verdict="holds", margin=0.5, witness=None, details=None, cases=(), **kw):
@@ -86,7 +88,7 @@ class _Collector(html.parser.HTMLParser):
 
 
 def test_html_is_well_formed_self_contained_and_shows_every_verdict(content):
-    page = report_doc.html_page(content)
+    page = report_html.html_page(content)
     p = _Collector()
     p.feed(page)
     assert p.errors == [] and p.stack == []
@@ -104,7 +106,7 @@ def test_html_is_well_formed_self_contained_and_shows_every_verdict(content):
 
 
 def test_violated_claim_shows_witness_beside_the_corrected_statement(content):
-    page = report_doc.html_page(content)
+    page = report_html.html_page(content)
     block = page[page.index('id="claim-thm1.bound_M"'):]
     block = block[:block.index('id="claim-thm2.bound_W"')]
     assert "Witness" in block and "Corrected statement" in block
@@ -139,11 +141,11 @@ def test_monte_carlo_table_carries_the_standard_errors(content):
                      "output": "x-bar (stacked)", "estimate": 5.9, "se": 0.05,
                      "h2_squared": 5.84, "z": 1.2, "replicas": 400, "verdict": "holds"}]
     assert "standard error" in report_doc.markdown(content)
-    assert "0.05" in report_doc.html_page(content)
+    assert "0.05" in report_html.html_page(content)
 
 
 def test_latex_table_has_one_row_per_claim_and_escapes(content):
-    tex = report_doc.latex_table(content)
+    tex = report_html.latex_table(content)
     body = [line for line in tex.splitlines() if line.endswith("\\\\")]
     assert len(body) == len(content.claims()) + 1  # + the header row
     assert all(line.count(" & ") == 5 for line in body)
@@ -161,17 +163,17 @@ def test_provenance_lists_every_package_and_the_seed(content):
 
 def test_folder_is_written_whole_and_replaces_an_older_report(content, tmp_path):
     out = tmp_path / "report"
-    files = report_doc.write_report_dir(out, content, tmp_path / "stage")
+    files = report_folder.write_report_dir(out, content, tmp_path / "stage")
     assert sorted(p.name for p in out.iterdir()) == sorted(
         [*report_doc.REPORT_FILES, "figures", report_doc.MARKER])
     assert json.loads(files["results.json"].read_text())["schema"] == "verify.results/1"
     assert not (tmp_path / "stage").exists()
     old_figure = out / "figures" / "thm1.bound_M-paper-N3.png"
     assert old_figure.is_file()
-    report_doc.check_report_dir(out)  # an older report may be replaced
-    stage = report_doc.staging_dir(out)
+    report_folder.check_report_dir(out)  # an older report may be replaced
+    stage = report_folder.staging_dir(out)
     (stage / "figures").mkdir()  # the new run draws no figures
-    report_doc.write_report_dir(out, content, stage)
+    report_folder.write_report_dir(out, content, stage)
     assert not old_figure.exists()  # nothing of the older report is mixed in
     leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".report.")]
     assert leftovers == []
@@ -186,10 +188,10 @@ def _umask():
 
 def test_an_older_report_holding_a_file_of_yours_is_refused(content, tmp_path):
     out = tmp_path / "report"
-    report_doc.write_report_dir(out, content, tmp_path / "stage")
+    report_folder.write_report_dir(out, content, tmp_path / "stage")
     (out / "figures" / "my-notes.txt").write_text("keep me")
     with pytest.raises(InputError, match="figures/my-notes.txt' was not written by verify"):
-        report_doc.check_report_dir(out)
+        report_folder.check_report_dir(out)
     assert (out / "figures" / "my-notes.txt").read_text() == "keep me"
 
 
@@ -198,22 +200,22 @@ def test_an_internal_error_says_the_run_is_incomplete(content):
     content.doc["claims"][1]["verdict"] = "inconclusive"
     warning = report_doc.incomplete_warning(content)
     assert "incomplete (exit code 4)" in warning and "lemma1.spectrum" in warning
-    assert warning in report_doc.html_page(content).replace("&#x27;", "'")
+    assert warning in report_html.html_page(content).replace("&#x27;", "'")
     assert "inconclusive (toolkit failure)" in report_doc.markdown(content)
 
 
 def test_folder_with_other_files_is_refused(tmp_path):
     (tmp_path / "mine.txt").write_text("keep me")
     with pytest.raises(InputError, match="--out: .* is not a verify report folder"):
-        report_doc.check_report_dir(tmp_path)
+        report_folder.check_report_dir(tmp_path)
     f = tmp_path / "file"
     f.write_text("x")
     with pytest.raises(InputError, match="expected a folder"):
-        report_doc.check_report_dir(f)
-    report_doc.check_report_dir(tmp_path / "new" / "deeper")  # created when written
+        report_folder.check_report_dir(f)
+    report_folder.check_report_dir(tmp_path / "new" / "deeper")  # created when written
     empty = tmp_path / "empty"
     empty.mkdir()
-    report_doc.check_report_dir(empty)
+    report_folder.check_report_dir(empty)
 
 
 @pytest.mark.parametrize("value, text", [(None, "-"), ("inf", "inf"), (float("nan"), "nan"),

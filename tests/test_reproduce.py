@@ -1,4 +1,4 @@
-r"""Tests of ``verify reproduce`` (verify.reproduce) and of the shipped baselines.
+r"""Tests of ``verify reproduce`` (verify.report.reproduce) and of the shipped baselines.
 
 The baselines in tests/baselines/ are written by the real toolkit. Regenerate both, from
 the repository root, after any change of a claim (ids, cases, verdicts or numbers)::
@@ -30,9 +30,9 @@ from pathlib import Path
 
 import pytest
 
-from verify import reproduce as R
-from verify import reproduce_compare as RC
-from verify.errors import InputError
+from verify.report import reproduce as R
+from verify.report import reproduce_compare as RC
+from verify.core.errors import InputError
 
 BASELINES = Path(__file__).parent / "baselines"
 CI = BASELINES / "ci.json"
@@ -63,7 +63,7 @@ def ci_rerun(tmp_path_factory):
     """Re-run ci.json once through reproduce.main (a subprocess with one BLAS thread):
     (exit code, stdout, stderr, the new document)."""
     new = tmp_path_factory.mktemp("rerun") / "new.json"
-    code = ("import sys; from verify.reproduce import main; "
+    code = ("import sys; from verify.report.reproduce import main; "
             "sys.exit(main(sys.argv[1], sys.stdout, sys.stderr, new_json=sys.argv[2]))")
     env = {**os.environ, **ONE_THREAD}
     proc = subprocess.run([sys.executable, "-c", code, str(CI), str(new)], env=env,
@@ -291,7 +291,7 @@ def test_malformed_inputs_exit_2_naming_the_field(tmp_path, ci_baseline, edit, f
 
 
 def test_selection_round_trips_through_inputs():
-    from verify.workspace import default_selection
+    from verify.claims.workspace import default_selection
 
     sel = default_selection()
     sel.claim_patterns, sel.seed = ["thm1.*"], 7
@@ -301,7 +301,7 @@ def test_selection_round_trips_through_inputs():
 
 
 def test_inputs_without_claims_seed_or_cases_mean_all_claims_seed_0():
-    from verify.workspace import default_selection
+    from verify.claims.workspace import default_selection
 
     inputs = default_selection().inputs_dict()
     for key in ("claims", "seed", "cases"):
@@ -331,7 +331,8 @@ def test_an_enclosure_widens_the_tolerance_of_its_value():
     wide = claim(cases=[case(lhs=1.0, le=[0.95, 1.05])])
     assert diffs(wide, claim(cases=[case(lhs=1.04, le=[0.99, 1.09])])) == []
     tight = claim(cases=[case(lhs=1.0)])
-    assert sorted(d.field for d in diffs(tight, claim(cases=[case(lhs=1.04)]))) == ["lhs", "margin"]
+    loose = claim(cases=[case(lhs=1.04)])
+    assert sorted(d.field for d in diffs(tight, loose)) == ["lhs", "margin"]
 
 
 @pytest.mark.parametrize("b, n, same", [
@@ -414,7 +415,7 @@ def test_case_verdicts_flags_rigor_and_witness_are_exact():
 def test_results_document_records_reproduce_tolerances_without_touching_results():
     from verify import claims, report
     from verify.claims import Case, Result, Rigor, Verdict
-    from verify.workspace import default_selection
+    from verify.claims.workspace import default_selection
 
     c = claims.Claim("x.y", "-", "-", (), None)
     own = {"reproduce": {"relative": 0.05, "absolute": 1e-9}}

@@ -4,9 +4,9 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from verify import riccati
-from verify.errors import InputError, NotApplicableError
-from verify.model import builtin_model
+from verify.numerics import riccati
+from verify.core.errors import InputError, NotApplicableError
+from verify.systems.model import builtin_model
 
 from conftest import make_model
 
@@ -74,7 +74,7 @@ def test_Q_paper_cases_residual_and_hurwitz(paper, rho):
 
 def mp_Q(rho, delta, dps=50):
     """Q_rho of the paper's model in 50-digit arithmetic from the Hamiltonian's eigenvectors,
-    an implementation independent of verify.riccati."""
+    an implementation independent of verify.numerics.riccati."""
     mp.mp.dps = dps
     A = mp.matrix([[0, 1, 0], [0, 0, 1], [0, 0, 0]])
     C = mp.matrix([[1, 0, 0]])

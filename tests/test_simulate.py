@@ -1,4 +1,4 @@
-"""verify.simulate: exact discretization, trajectories and the Monte Carlo estimator.
+"""verify.numerics.simulate: exact discretization, trajectories and the Monte Carlo estimator.
 
 Every number is compared with an independent computation: closed forms (scalar
 Ornstein-Uhlenbeck, Brownian motion), the Gramian route Q_h = X - Phi X Phi', scipy's expm,
@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from verify import simulate
-from verify.errors import InputError, UntrustworthyError
-from verify.graph import builtin_graph
-from verify.workspace import Selection, Workspace, default_cases
+from verify.numerics import simulate
+from verify.core.errors import InputError, UntrustworthyError
+from verify.systems.graph_families import builtin_graph
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 from conftest import random_stable
 
@@ -26,7 +26,7 @@ def ou(a, b, h):
 
 @pytest.fixture(scope="module")
 def paper_ws():
-    from verify.model import builtin_model
+    from verify.systems.model import builtin_model
 
     return Workspace(Selection(builtin_model("paper"), [builtin_graph("paper-N3")],
                                default_cases([4.0, 10.0], 0.0004)))

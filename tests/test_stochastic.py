@@ -1,5 +1,5 @@
 """proofs.stochastic (stoch.rms_equals_h2, example.h2_decreases_in_rho) and the paper's
-Figures 2 and 3 (verify.figures_paper)."""
+Figures 2 and 3 (verify.report.figures_paper)."""
 
 import warnings
 
@@ -8,12 +8,13 @@ import pytest
 import scipy.linalg as sla
 
 from proofs import stochastic as st
-from verify import claims, simulate
+from verify import claims
+from verify.numerics import simulate
 from verify.claims import Verdict
-from verify.errors import UntrustworthyError
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.workspace import CaseSpec, Selection, Workspace, default_cases
+from verify.core.errors import UntrustworthyError
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.claims.workspace import CaseSpec, Selection, Workspace, default_cases
 
 
 def _ws(model="paper", graphs=("paper-N3",), cases=None, seed=0):
@@ -228,7 +229,7 @@ def test_h2_decreases_uses_consecutive_user_rho():
 
 
 def test_paper_figure_case_I(tmp_path, ws3):
-    from verify.figures_paper import paper_figures
+    from verify.report.figures_paper import paper_figures
 
     recs = paper_figures(ws3, tmp_path)
     assert len(recs) == 1
@@ -246,7 +247,7 @@ def test_paper_figure_case_I(tmp_path, ws3):
 
 
 def test_figures_skip_a_non_paper_model_without_paper_cases(tmp_path):
-    from verify.figures_paper import paper_figures
+    from verify.report.figures_paper import paper_figures
 
     ws = _ws("double-integrator", ("ring:4",), default_cases([2.0]))
     assert paper_figures(ws, tmp_path) == []
@@ -254,7 +255,7 @@ def test_figures_skip_a_non_paper_model_without_paper_cases(tmp_path):
 
 
 def test_figures_skip_large_graphs(tmp_path):
-    from verify.figures_paper import paper_figures
+    from verify.report.figures_paper import paper_figures
 
     ws = _ws("paper", ("path:31",), _paper_only())
     assert paper_figures(ws, tmp_path) == []

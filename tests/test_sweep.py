@@ -10,7 +10,7 @@ import time
 import pytest
 
 from verify import api, sweep
-from verify.errors import InputError
+from verify.core.errors import InputError
 
 FAMILIES = "path,random,nospan"
 N = "4,35"   # 35 > DENSE_MAX_N: the structured route
@@ -74,7 +74,7 @@ def test_rows_say_what_synchronizes(reference):
             assert by[(fam, N_, "thm2.sync")]["verdict"] == "holds"
             h2 = by[(fam, N_, "norms.h2_xbar.full")]
             assert h2["verdict"] == "ok" and 0 < h2["lhs"] <= h2["rhs"]
-    from verify.sweep_report import summary_rows
+    from verify.report.sweep_report import summary_rows
 
     sync = {(s["family"], s["N"]): s["synchronizes"]
             for s in summary_rows(reference, sweep.DEFAULT_CLAIMS)}
@@ -83,11 +83,11 @@ def test_rows_say_what_synchronizes(reference):
 
 def test_the_h2_rows_are_the_norms_of_the_workspace(reference):
     # the same number two ways: the sweep's row and a direct structured computation
-    from verify.kron import kron_loop
-    from verify.kron_norms import structured_h2
-    from verify.graph import builtin_graph
-    from verify.model import builtin_model
-    from verify.riccati import solve_P_checked
+    from verify.structured.kron import kron_loop
+    from verify.structured.kron_norms import structured_h2
+    from verify.systems.graph_families import builtin_graph
+    from verify.systems.model import builtin_model
+    from verify.numerics.riccati import solve_P_checked
 
     model = builtin_model("paper")
     P = solve_P_checked(model).X
@@ -210,7 +210,7 @@ def test_a_file_that_is_not_a_sweep_is_refused(tmp_path):
 
 
 def test_sweep_report_folder(tmp_path, reference):
-    from verify.sweep_report import write_sweep_dir
+    from verify.report.sweep_report import write_sweep_dir
 
     target = tmp_path / "out"
     write_sweep_dir(target, reference, [], sweep.DEFAULT_CLAIMS)

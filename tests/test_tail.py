@@ -1,17 +1,19 @@
-"""The tail decisions (verify.tail) and the limit system of Protocol 1
-(verify.asymptotics): each decision on synthetic series with known answers, a bound that holds
-up to any ladder and fails beyond it, and the structural coefficients two ways."""
+"""The tail decisions (verify.claims.tail) and the limit system of Protocol 1
+(verify.claims.asymptotics): each decision on synthetic series with known answers, a bound that
+holds up to any ladder and fails beyond it, and the structural coefficients two ways."""
 
 import control
 import numpy as np
 import pytest
 
-from verify import asymptotics, claims, norms, tail
+from verify.claims import asymptotics, tail
+from verify import claims
+from verify.numerics import norms
 from verify.claims import Case, Verdict
-from verify.errors import UntrustworthyError
-from verify.graph import builtin_graph
-from verify.model import builtin_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.core.errors import UntrustworthyError
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import builtin_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 LADDER = tail.ladder(1e6)
 
@@ -209,7 +211,7 @@ def test_limit_needs_four_points():
     assert tail.decide_limit([(1, 1.0), (10, 0.5), (100, 0.25)])["verdict"] == "inconclusive"
 
 
-# ------------------------------------------------------------------- verify.asymptotics
+# ------------------------------------------------------------------- verify.claims.asymptotics
 
 
 @pytest.fixture(scope="module")
@@ -243,7 +245,8 @@ def test_scaled_h2_equals_the_direct_one(paper_ws):
 
 
 def test_limit_system_two_ways(paper_ws):
-    """c = ||G_0||_H2 from verify.norms and from python-control; sqrt(rho) H2 tends to it."""
+    """c = ||G_0||_H2 from verify.numerics.norms and from python-control; sqrt(rho) H2 tends to
+    it."""
     m, g = builtin_model("paper").with_full_state(), paper_ws.graphs[0]
     P = paper_ws.P().X
     G0 = asymptotics.thm1_limit_system(m, g, P)

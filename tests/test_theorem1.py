@@ -6,12 +6,15 @@ import numpy as np
 import pytest
 
 from proofs import theorem1, theorem1_h2
-from verify import bounds, claims, norms, protocols
+from verify.claims import bounds
+from verify import claims
+from verify.numerics import norms
+from verify.systems import protocols
 from verify.claims import Verdict
-from verify.graph import builtin_graph
-from verify.lyapunov import hurwitz_certificate
-from verify.model import builtin_model
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.numerics.lyapunov import hurwitz_certificate
+from verify.systems.model import builtin_model
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 from conftest import make_model
 
@@ -166,7 +169,7 @@ def test_almost_is_violated_outside_its_hypotheses_only_by_a_proved_lower_bound(
     hypothesis gate bypassed, the plateau the ladder sees decides nothing by itself; the proved
     lower bound, uniform in rho and the protocol, makes the decision violated."""
     from proofs.almost import almost_case
-    from verify import certify_lower
+    from verify.certify import certify_lower
 
     paper = builtin_model("paper")
     model = make_model(paper.A, paper.B, paper.C, [[1.0], [0.0], [0.0]])

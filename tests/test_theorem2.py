@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from proofs import theorem2, theorem2_h2, theorem2_v0
-from verify import claims, lmi, norms
+from verify import claims
+from verify.numerics import lmi, norms
 from verify.claims import Verdict
-from verify.graph import builtin_graph
-from verify.lyapunov import balance, hurwitz_certificate
-from verify.model import builtin_model
-from verify.tolerances import DEFAULT
-from verify.workspace import Selection, Workspace, default_cases
+from verify.systems.graph_families import builtin_graph
+from verify.numerics.lyapunov import balance, hurwitz_certificate
+from verify.systems.model import builtin_model
+from verify.core.tolerances import DEFAULT
+from verify.claims.workspace import Selection, Workspace, default_cases
 
 claims.load_all()
 
@@ -215,7 +216,7 @@ def test_bound_W_h2_two_ways_and_negative_control(ws):
     # the pairwise maximum is a row block of the same Gramian
     pair, = [c for c in paper_case(bound) if c.extra["output"].startswith("pairwise")]
     i, j = pair.extra["pair"]
-    from verify.protocols import pairwise_selector
+    from verify.systems.protocols import pairwise_selector
     S = pairwise_selector(i, j, graph.N, ws.model.n)
     assert norms.h2_norm(red.A, red.B, S @ red.C).value == pytest.approx(pair.lhs, rel=1e-8)
     # the paper's factorization step T_{w x-bar} = T3^-1 (I kron B) T0
@@ -234,7 +235,7 @@ def test_bound_W_witness_is_recomputed(ws):
     float64 cannot evaluate this loop at rho = 1e6, delta ~ 1e-19 in these coordinates."""
     import flint
 
-    from verify import riccati_mp
+    from verify.numerics import riccati_mp
 
     w = result(ws, "thm2.bound_W").witness
     rho, delta = w["rho"], w["delta"]
@@ -295,7 +296,8 @@ def test_bound_W_witness_is_recomputed(ws):
         k = 3 * n
         red = (N - 1) * k
         Ar = [[Anet[a][b] - Anet[(N - 1) * k + a % k][b] for b in range(red)] for a in range(red)]
-        Br = [[Bnet[a][b] - Bnet[(N - 1) * k + a % k][b] for b in range(N * q)] for a in range(red)]
+        Br = [[Bnet[a][b] - Bnet[(N - 1) * k + a % k][b] for b in range(N * q)]
+              for a in range(red)]
         # Lyapunov Ar W + W Ar' + Br Br' = 0 in Kronecker form, W symmetric
         BB = mul(Br, T(Br))
         big = flint.arb_mat(red * red, red * red)

@@ -15,7 +15,7 @@ those are the modules doing the work, and a package attribute cannot share a sub
 name.)
 """
 
-__version__ = "0.1.0"
+from verify.core.version import __version__
 
 _API = ("load_model", "load_graph", "selection", "run", "compute_norms", "design_for_target",
         "make_report", "reproduce_baseline", "run_sweep", "RunResult", "NormsResult",

@@ -7,335 +7,32 @@
 >>> run                        # in Jupyter: the verdict table and the bound figures
 >>> verify.make_report(run, out="report/")                              # doctest: +SKIP
 
-Models may be given as a built-in name, a file, an :class:`~verify.model.AgentModel` or a
+Models may be given as a built-in name, a file, an :class:`~verify.systems.model.AgentModel` or a
 python-control ``StateSpace``; graphs as a built-in name or family, a file, a
-:class:`~verify.graph.Graph` or a networkx graph (a DiGraph edge (j, i) means a_ij: agent i
-hears agent j). Bad input raises :class:`verify.errors.InputError` (a ``ValueError``) whose
+:class:`~verify.systems.graph.Graph` or a networkx graph (a DiGraph edge (j, i) means a_ij: agent i
+hears agent j). Bad input raises :class:`verify.core.errors.InputError` (a ``ValueError``) whose
 message names the field.
 """
 
 import sys
-import tempfile
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from verify import claims as _claims
-from verify import progress
-from verify.threads import with_limited_blas
-from verify.errors import InputError
-from verify.workspace import Selection, Workspace, default_cases
+from verify.core import progress
+from verify.core.threads import with_limited_blas
+from verify.core.errors import InputError
+from verify.claims.workspace import Selection, Workspace
+# the selection and the run, exposed here with the other commands' functions
+from verify.runs import (DEFAULT_GRAPHS, RunResult, _as_selection, _claim_patterns,  # noqa: F401
+                         _rho_list, distinct_graphs, load_graph, load_model, run, selection)
 
 __all__ = ["load_model", "load_graph", "distinct_graphs", "selection", "parse_gammas", "run",
            "compute_norms", "design_for_target", "make_report", "reproduce_baseline", "RunResult",
            "NormsResult", "DesignReport", "ReportResult", "ReproduceResult", "run_sweep",
            "SweepResult"]
 
-# The names differ from the modules verify.norms, verify.design, verify.report and
-# verify.reproduce on purpose: a package attribute and a submodule cannot share a name.
-
-
-# ----------------------------------------------------------------------------- inputs
-
-#: The graphs of the default selection: the paper's two cases.
-DEFAULT_GRAPHS = ("paper-N3", "paper-N20")
-
-def load_model(spec="paper", m=None):
-    """An agent model from a name, a file, an AgentModel or a python-control StateSpace.
-
-    Parameters
-    ----------
-    spec : str, path-like, AgentModel or control.StateSpace
-        For a StateSpace ``(A, [B E], C, 0)``: ``m`` says how many of its inputs are the
-        control u (the rest are the disturbances w); without ``m`` every input is u and the
-        disturbance enters where the control does (E = B, as in the paper's example).
-    m : int, optional
-        Only for a StateSpace.
-
-    Returns
-    -------
-    AgentModel
-
-    Raises
-    ------
-    InputError
-    """
-    from verify.model import AgentModel
-    from verify.model import load_model as _load
-
-    if isinstance(spec, AgentModel):
-        return spec
-    if type(spec).__name__ == "StateSpace" and "control" in type(spec).__module__:
-        return AgentModel.from_statespace(spec, m)
-    if m is not None:
-        raise InputError("m", "only for a control.StateSpace model")
-    return _load(spec)
-
-
-def load_graph(spec):
-    """A graph from a name or family (``paper-N3``, ``ring:5``), a file, a Graph or a
-    networkx graph (a DiGraph edge (j, i) means a_ij).
-
-    Raises
-    ------
-    InputError
-    """
-    from verify.graph import Graph
-    from verify.graph import load_graph as _load
-
-    if isinstance(spec, Graph):
-        return spec
-    if type(spec).__module__.startswith("networkx"):
-        return Graph.from_networkx(spec)
-    return _load(spec)
-
-
-def _rho_list(rho):
-    from verify.workspace import parse_rho_list
-
-    if rho is None:
-        return None
-    if isinstance(rho, str):
-        return parse_rho_list(rho)
-    values = [rho] if isinstance(rho, (int, float)) else list(rho)
-    return parse_rho_list(",".join(repr(float(v)) if _is_number(v) else str(v) for v in values))
-
-
-def _is_number(v):
-    try:
-        float(v)
-    except (TypeError, ValueError):
-        return False
-    return not isinstance(v, bool)
-
-
-def _delta(delta):
-    from verify.workspace import parse_delta
-
-    if delta is None or isinstance(delta, str):
-        return parse_delta(delta)
-    if isinstance(delta, bool) or not _is_number(delta):
-        raise InputError("delta", f"expected a number > 0 or 'auto', got {delta!r}")
-    return parse_delta(repr(float(delta)))
-
-
-def _claim_patterns(claims):
-    if claims is None:
-        return []
-    patterns = [p.strip() for p in (claims.split(",") if isinstance(claims, str) else claims)
-                if str(p).strip()]
-    if not patterns:
-        raise InputError("claims", "expected at least one pattern (or None for every claim)")
-    unknown = _claims.unknown_patterns(patterns)
-    if unknown:
-        raise InputError("claims", f"no claim id matches {unknown[0]!r} (see 'verify list')")
-    return patterns
-
-
-def _seed(seed):
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InputError("seed", f"expected an integer >= 0, got {seed!r}")
-    return int(seed)
-
-
-def distinct_graphs(graphs, specs):
-    """Refuse the same graph (same content, :attr:`Graph.key`) given twice; give graphs
-    that differ in content but share a name distinct names (the later ones ``NAME#2``,
-    ``NAME#3``, ...)."""
-    first, names, out = {}, set(), []
-    for graph, spec in zip(graphs, specs):
-        if graph.key in first:
-            raise InputError("--graph", f"the same graph was given twice: {first[graph.key]!r} "
-                             f"and {spec!r} have the same N and weighted edges (give each "
-                             "graph once)")
-        first[graph.key] = spec
-        name, k = graph.name, 1
-        while name in names:
-            k += 1
-            name = f"{graph.name}#{k}"
-        names.add(name)
-        out.append(graph if name == graph.name else graph.renamed(name))
-    return out
-
-
-
-def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, seed=0):
-    """The selection a command runs on (the shared flags of the command line).
-
-    Parameters
-    ----------
-    model : see :func:`load_model`
-    graphs : list, optional
-        Each as :func:`load_graph` takes it (default: the paper's ``paper-N3`` and
-        ``paper-N20``). The same graph twice is refused; different graphs with one name are
-        renamed ``g#2``, ...
-    rho : sequence of float or str, optional
-        Default: the paper's 4, 6, 10 and the sweep 1..1e4.
-    delta : float or "auto", optional
-        Default: 0.0004 at the paper's rho, auto elsewhere; ``auto`` = delta_max(rho) / 2.
-    claims : str or list of str, optional
-        Globs on claim ids (``"thm1.*"``); default every claim.
-    seed : int
-        Seed of every random draw.
-
-    Returns
-    -------
-    Selection
-    """
-    if graphs is None:  # the paper's graphs by name, never a same-named file
-        from verify.graph import builtin_graph
-
-        specs = list(DEFAULT_GRAPHS)
-        graphs = [builtin_graph(g) for g in specs]
-    else:
-        from verify.graph import Graph
-
-        single = isinstance(graphs, (str, Path, Graph)) or type(graphs).__module__.startswith(
-            "networkx")
-        graphs = [graphs] if single else list(graphs)
-        specs = [str(g) if isinstance(g, (str, Path)) else getattr(g, "name", "graph")
-                 for g in graphs]
-    if not graphs:
-        raise InputError("graphs", "expected at least one graph")
-    loaded = distinct_graphs([load_graph(g) for g in graphs], specs)
-    return Selection(load_model(model), loaded, default_cases(_rho_list(rho), _delta(delta)),
-                     _claim_patterns(claims), _seed(seed))
-
-
-def _as_selection(sel, kwargs):
-    if sel is None:
-        return selection(**kwargs)
-    if not isinstance(sel, Selection):
-        raise InputError("selection", f"expected a Selection, got {type(sel).__name__}")
-    if kwargs:
-        raise InputError("selection", "give either a Selection or the selection keywords")
-    return sel
-
-
-# ----------------------------------------------------------------------------- run
-
-@dataclass
-class RunResult:
-    """The outcome of :func:`run`: one :class:`~verify.claims.Result` per claim.
-
-    ``run["thm1.bound_M"]`` is a claim's result; ``run.verdicts`` maps ids to verdicts;
-    ``run.exit_code`` is what ``verify run`` would return; ``to_dict()`` is the
-    ``verify.results/1`` document; in Jupyter the object shows the verdict table and the
-    bound-versus-rho figures.
-    """
-
-    results: list
-    selection: Selection
-    workspace: object
-    started: str
-    seconds: float
-    command: list = field(default_factory=list)
-    _figures: list | None = field(default=None, repr=False)
-
-    def __getitem__(self, claim_id):
-        for r in self.results:
-            if r.claim.id == claim_id:
-                return r
-        raise KeyError(claim_id)
-
-    def __iter__(self):
-        return iter(self.results)
-
-    def __len__(self):
-        return len(self.results)
-
-    @property
-    def verdicts(self):
-        return {r.claim.id: r.verdict.value for r in self.results}
-
-    @property
-    def exit_code(self):
-        return _claims.exit_code(self.results)
-
-    def counts(self):
-        from verify.report import verdict_counts
-
-        return verdict_counts(self.results)
-
-    def to_dict(self):
-        """The ``verify.results/1`` document in plain Python types (``json.dumps`` takes it;
-        non-finite numbers as the strings "inf", "-inf", "nan")."""
-        from verify import report as _report
-
-        return _report.jsonable(_report.results_document(self.results, self.selection,
-                                                          self.command, started=self.started))
-
-    def to_json(self):
-        from verify.report import to_json
-
-        return to_json(self.to_dict())
-
-    def figures(self, outdir=None):
-        """The bound-versus-rho figures of this run (made once, in ``outdir`` or a temporary
-        folder)."""
-        if self._figures is None:
-            from verify import figures
-
-            outdir = Path(outdir or tempfile.mkdtemp(prefix="verify-figures-"))
-            self._figures = figures.bound_figures(self.to_dict(), outdir)
-        return self._figures
-
-    def __repr__(self):
-        return (f"<RunResult {len(self.results)} claims: {self.counts()}; exit code "
-                f"{self.exit_code}>")
-
-    def _repr_html_(self):
-        from verify import report_doc
-
-        content = report_doc.ReportContent(self.to_dict(), self.figures())
-        figs = "".join(report_doc._figure_html(f) for f in content.figures)
-        return (f"<div><p><b>{report_doc.summary_line(content)}</b> (exit code "
-                f"{self.exit_code})</p>{report_doc.verdict_table_html(content, link=False)}"
-                f"{figs}</div>")
-
-
-@with_limited_blas
-def run(sel=None, *, on_result=None, quiet=True, command=None, **kwargs):
-    """Run the claims of a selection.
-
-    Parameters
-    ----------
-    sel : Selection, optional
-        From :func:`selection`; or give its keywords here (``model=``, ``graphs=``, ``rho=``,
-        ``delta=``, ``claims=``, ``seed=``).
-    on_result : callable, optional
-        Called with each Result as it is decided.
-    quiet : bool
-        No progress bar (the default in the Python interface; the command line shows one on
-        a terminal).
-
-    Returns
-    -------
-    RunResult
-    """
-    from verify.report import _now
-
-    sel = _as_selection(sel, kwargs)
-    selected = _claims.select(sel.claim_patterns)
-    ws = Workspace(sel)
-    started, t0 = _now(), time.time()
-    with progress.bar(len(selected), "claims", show=None if not quiet else False,
-                      unit="claim") as b:
-        if selected:
-            b.advance(selected[0].id, 0)
-
-        decided = []
-
-        def done(result):
-            decided.append(result)
-            nxt = selected[len(decided)].id if len(decided) < len(selected) else "done"
-            b.advance(nxt)
-            if on_result:
-                on_result(result)
-
-        results = _claims.run_claims(selected, ws, on_result=done)
-    return RunResult(results, sel, ws, started, time.time() - t0,
-                     list(command) if command else ["verify.run"])
+# The names differ from the modules verify.numerics.norms, verify.design, verify.report and
+# verify.report.reproduce on purpose: a package attribute and a submodule cannot share a name.
 
 
 # ----------------------------------------------------------------------------- norms
@@ -350,7 +47,7 @@ class NormsResult:
 
     def to_dict(self):
         from verify import report as _report
-        from verify.records import SCHEMA
+        from verify.claims.records import SCHEMA
 
         return {"schema": SCHEMA, "provenance": _report.provenance(self.command,
                                                                     self.selection.seed),
@@ -363,7 +60,8 @@ class NormsResult:
         return iter(self.records)
 
     def _repr_html_(self):
-        from verify.report_doc import _html_table, fmt_number
+        from verify.report.report_html import _html_table
+        from verify.report.report_doc import fmt_number
 
         keys = ("protocol", "graph", "rho", "delta", "h2_xbar", "h2_pairwise_max",
                 "h2_pairwise_argmax", "status")
@@ -377,14 +75,14 @@ def compute_norms(sel=None, *, protocols=("full", "partial"), what=None, quiet=T
                   command=None, **kwargs):
     """The norms themselves (``verify norms``): one record per (protocol, graph, rho, delta).
 
-    ``what``: a subset of ``verify.records.WHAT`` (or a comma-separated string); default
-    ``verify.records.default_what`` per graph (fast at every N).
+    ``what``: a subset of ``verify.claims.records.WHAT`` (or a comma-separated string); default
+    ``verify.claims.records.default_what`` per graph (fast at every N).
 
     Returns
     -------
     NormsResult
     """
-    from verify.records import norms_record, parse_what
+    from verify.claims.records import norms_record, parse_what
 
     sel = _as_selection(sel, kwargs)
     if isinstance(what, str):
@@ -429,7 +127,7 @@ class DesignReport:
         return self.table()
 
     def _repr_html_(self):
-        from verify.report_doc import design_table_html
+        from verify.report.report_html import design_table_html
 
         return design_table_html([r.to_dict() for r in self.results])
 
@@ -505,9 +203,9 @@ class ReportResult:
                f"{self.run.counts()}>"
 
     def _repr_html_(self):
-        from verify import report_doc
+        from verify.report import report_html
 
-        page = report_doc.html_page(self.content)
+        page = report_html.html_page(self.content)
         body = page[page.index("<body>") + len("<body>"):page.rindex("</body>")]
         return f"<div>{body}</div>"
 
@@ -536,18 +234,18 @@ def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=
     -------
     ReportResult
     """
-    from verify import report_doc
+    from verify.report import report_folder
 
-    report_doc.check_report_dir(out)
+    report_folder.check_report_dir(out)
     gammas = parse_gammas(gamma) if gamma not in (None, (), []) else []
     if not isinstance(result, RunResult):
         result = run(result, quiet=quiet, command=command, **kwargs)
     elif kwargs:
         raise InputError("report", "give either a RunResult or the selection keywords")
-    stage = report_doc.staging_dir(out)
+    stage = report_folder.staging_dir(out)
     try:
         content = build_content(result, stage / "figures", gammas, quiet)
-        files = report_doc.write_report_dir(out, content, stage)
+        files = report_folder.write_report_dir(out, content, stage)
     except BaseException:
         import shutil
 
@@ -558,7 +256,7 @@ def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=
 
 def build_content(result, figdir, gammas, quiet=True):
     """The report's content for a run: its document, every figure, the design table."""
-    from verify import report_doc
+    from verify.report import report_doc
 
     doc = result.to_dict()
     steps = ["bound figures", "the paper's Figures 2 and 3", "H2 against delta", "design"]
@@ -566,7 +264,7 @@ def build_content(result, figdir, gammas, quiet=True):
     with progress.bar(len(steps), "report", show=None if not quiet else False,
                       unit="part") as b:
         b.advance(steps[0], 0)
-        figs += _figure_step(lambda: __import__("verify.figures", fromlist=["x"])
+        figs += _figure_step(lambda: __import__("verify.report.figures", fromlist=["x"])
                              .bound_figures(doc, figdir))
         b.advance(steps[1])
         figs += _figure_step(lambda: _paper_figures(result, figdir))
@@ -595,7 +293,7 @@ def _figure_step(make):
 
 
 def _paper_figures(result, figdir):
-    from verify import figures_paper
+    from verify.report import figures_paper
 
     return figures_paper.paper_figures(result.workspace, figdir, seed=result.selection.seed)
 
@@ -606,7 +304,7 @@ DELTA_FIGURE_RHO = (4.0, 10.0)
 
 def _delta_figures(result, figdir):
     from verify import design as _design
-    from verify import figures
+    from verify.report import figures
 
     out = []
     for k, graph in enumerate(result.selection.graphs):
@@ -657,7 +355,7 @@ class ReproduceResult:
         return "\n".join([f"<ReproduceResult: {head}>", *map(str, self.differences)])
 
     def _repr_html_(self):
-        from verify.report_doc import _e
+        from verify.report.report_html import _e
 
         items = "".join(f"<li><code>{_e(d)}</code></li>" for d in self.differences)
         notes = "".join(f"<li>{_e(n)}</li>" for n in self.notes)
@@ -686,7 +384,7 @@ def reproduce_baseline(baseline, *, on_result=None):
     InputError
         The baseline cannot be read or is not a valid ``verify.results/1`` document.
     """
-    from verify import reproduce as _reproduce
+    from verify.report import reproduce as _reproduce
 
     new, differences, notes = _reproduce.reproduce(baseline, on_result=on_result)
     return ReproduceResult(differences, notes, new)
@@ -706,14 +404,14 @@ class SweepResult:
     claims: str = None
 
     def to_dict(self):
-        from verify.sweep_report import summary_rows
+        from verify.report.sweep_report import summary_rows
 
         return {"schema": "verify.sweep/1", "db": self.db, "counts": self.counts,
                 "tasks": self.tasks, "rows": self.rows,
                 "summary": summary_rows(self.rows, self.claims)}
 
     def table(self):
-        from verify.sweep_report import summary_table
+        from verify.report.sweep_report import summary_table
 
         return "\n".join(summary_table(self.rows, self.claims))
 
@@ -721,8 +419,8 @@ class SweepResult:
         return self.table()
 
     def _repr_html_(self):
-        from verify.report_doc import _html_table
-        from verify.sweep_report import summary_rows
+        from verify.report.report_html import _html_table
+        from verify.report.sweep_report import summary_rows
 
         rows = [[s["family"], s["N"], s["tasks"], s["synchronizes"], s["h2_full"],
                  s["h2_partial"], "; ".join(f"{c}: {v}" for c, v in s["verdicts"].items())]
@@ -761,7 +459,7 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
     SweepResult
     """
     from verify import sweep as _sweep
-    from verify.workspace import parse_delta
+    from verify.claims.workspace import parse_delta
 
     families = _sweep.FAMILIES if families is None else families
     rhos = _rho_list(rho)
@@ -775,7 +473,7 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
     if not isinstance(workers, int) or workers < 1:
         raise InputError("--workers", f"expected an integer >= 1, got {workers!r}")
     if out is not None:
-        from verify.report_doc import check_report_dir
+        from verify.report.report_folder import check_report_dir
 
         check_report_dir(out)
     tasks = _sweep.plan(families, N, seeds, rhos, delta_text, model, patterns)
@@ -787,7 +485,7 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
     finally:
         store.close()
     if out is not None:
-        from verify.sweep_report import write_sweep_dir
+        from verify.report.sweep_report import write_sweep_dir
 
         write_sweep_dir(out, rows, done, patterns)
     return SweepResult(rows, done, counts, str(db), patterns)

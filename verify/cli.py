@@ -16,9 +16,11 @@ Every command is a thin layer over :mod:`verify.api`.
 import argparse
 import sys
 
-import verify
+import proofs  # noqa: F401 -- the paper's claims register with verify.claims
+
+from verify.core.version import __version__
 from verify import claims, report
-from verify.errors import InputError, VerifyError
+from verify.core.errors import InputError, VerifyError
 from verify.report import one_line
 
 
@@ -201,7 +203,7 @@ def cmd_list(args, out):
 
 def _print_table(run_selected, table, verbose, quiet):
     """Run the claims, printing a row as each is decided (above the progress bar)."""
-    from verify import progress
+    from verify.core import progress
 
     table.write(report.table_header() + "\n")
     run = run_selected(on_result=lambda r: progress.write(
@@ -238,9 +240,11 @@ def cmd_run(args, out):
 
 
 def cmd_report(args, out):
-    from verify import api, report_doc
+    from verify import api
+    from verify.report import report_doc
+    from verify.report import report_folder
 
-    report_doc.check_report_dir(args.out)
+    report_folder.check_report_dir(args.out)
     gammas = [] if args.gamma.strip().lower() == "none" else api.parse_gammas(args.gamma)
     selection = selection_from(args)
     run = _print_table(lambda **kw: api.run(selection, command=_command(), **kw), out,
@@ -253,7 +257,7 @@ def cmd_report(args, out):
 
 
 def cmd_reproduce(args, out):
-    from verify import reproduce
+    from verify.report import reproduce
 
     return reproduce.main(args.baseline, out, sys.stderr, quiet=args.quiet,
                           new_json=args.json)
@@ -294,7 +298,7 @@ def cmd_norms(args, out):
     if args.json is not None:
         report.check_output_path(args.json, "--json")
     selection = selection_from(args)
-    from verify.records import parse_what
+    from verify.claims.records import parse_what
 
     try:
         what = parse_what(args.what)
@@ -320,7 +324,8 @@ def cmd_norms(args, out):
 
 
 def cmd_sweep(args, out):
-    from verify import api, sweep_report
+    from verify import api
+    from verify.report import sweep_report
 
     try:
         result = _sweep(api, args)
@@ -377,10 +382,10 @@ def main(argv=None, out=None):
         try:
             args = build_parser().parse_args(argv)
         except _VersionRequested:
-            out.write(f"verify {verify.__version__}\n")
+            out.write(f"verify {__version__}\n")
             return 0
-        from verify.threads import limited_blas
-        from verify.workspace import certify_enabled
+        from verify.core.threads import limited_blas
+        from verify.claims.workspace import certify_enabled
 
         certify_enabled()        # a bad VERIFY_CERTIFY is bad input, before any work
         with limited_blas():

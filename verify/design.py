@@ -7,7 +7,7 @@ rho >= 1 (the theorems' range) with the true ||T_{w .}||_H2 < G, and sets it bes
 * the rho the paper's bound prescribes: Theorem 1 gives ||T||_H2 < M / rho, so
   rho_paper = M / G; Theorem 2 gives W / rho, so rho_paper = W / G;
 * the rho the corrected bounds prescribe (the proofs bound a squared norm by a trace, see
-  verify.bounds): M_c / sqrt(rho) and W_c / sqrt(rho), so rho_corrected = (M_c / G)^2 and
+  verify.claims.bounds): M_c / sqrt(rho) and W_c / sqrt(rho), so rho_corrected = (M_c / G)^2 and
   (W_c / G)^2;
 
 and evaluates the true H2 norm at both prescriptions: where the paper's bound fails, its rho
@@ -18,8 +18,8 @@ The search
 H2(rho) is not known to be monotone, so no root finder is trusted to find the *smallest*
 rho. The grid ``rho_grid`` (geometric from 1, ``GRID_PER_DECADE`` points per decade, up to
 ``SCAN_CAP``) is scanned upward until the first point whose H2 is certainly below G (the
-upper end of its rigorous Gramian error bound, verify.norms); the bracket it closes is then
-refined to relative width ``RHO_REL_TOL[protocol]`` in log rho by false position in log-log
+upper end of its rigorous Gramian error bound, verify.numerics.norms); the bracket it closes is
+then refined to relative width ``RHO_REL_TOL[protocol]`` in log rho by false position in log-log
 coordinates (H2 ~ c rho^-k makes log H2 nearly linear in log rho, so each step lands next to
 the crossing), evaluated on both sides of the predicted crossing and safeguarded by
 bisection whenever two steps fail to halve the bracket. The answer is the bracket's upper
@@ -36,7 +36,7 @@ reaches the mpmath search's floor of 1e-20 near rho = 3.5e6, and the toolkit's P
 numbers are checked up to 1e6 (the claims' ladder), so nothing beyond is evaluated.
 
 Protocol 1 uses the direct sync-error realization up to ``DIRECT_RHO_MAX`` and the exact
-time scaling s = rho sigma (verify.asymptotics) beyond, as the claims do (same workspace
+time scaling s = rho sigma (verify.claims.asymptotics) beyond, as the claims do (same workspace
 cache keys, so their numbers are shared).
 
 delta (Protocol 2)
@@ -61,7 +61,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from verify.errors import InputError, SolverError, VerifyError
+from verify.core.errors import InputError, SolverError, VerifyError
 __all__ = ["DesignResult", "design", "design_one", "format_table", "DESIGN_NOTE",
            "h2_against_delta"]
 

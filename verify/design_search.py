@@ -13,8 +13,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from verify import conditions, records, tail, workspace
-from verify.errors import InputError, NotApplicableError, SolverError, VerifyError
+from verify.numerics import conditions
+from verify.claims import records, tail, workspace
+from verify.core.errors import InputError, NotApplicableError, SolverError, VerifyError
 
 __all__ = ["H2Point", "h2_against_delta", "parse_gamma", "rho_grid", "evaluate", "meets",
            "refine", "GRID_PER_DECADE", "SCAN_CAP", "EVALUATION_LIMIT", "RHO_REL_TOL",
@@ -23,14 +24,14 @@ __all__ = ["H2Point", "h2_against_delta", "parse_gamma", "rho_grid", "evaluate",
 
 #: The theorems' range: rho >= 1.
 RHO_MIN = 1.0
-#: Added to per_decade log10(cap) before rounding down (as verify.tail.ladder does).
+#: Added to per_decade log10(cap) before rounding down (as verify.claims.tail.ladder does).
 GRID_ROUNDING = 1e-9
 #: Points per decade of the scan grid, per protocol (see the module docstring).
 GRID_PER_DECADE = {"full": 8, "partial": 2}
 #: The scan stops here: beyond, the target counts as not met within the search.
 SCAN_CAP = {"full": 1e8, "partial": 1e6}
 #: The prescribed rho (paper, corrected) is evaluated up to here and no further: the
-#: toolkit's limit of computation (verify.tail.RHO_LIMIT) for Protocol 1, the scan cap for
+#: toolkit's limit of computation (verify.claims.tail.RHO_LIMIT) for Protocol 1, the scan cap for
 #: Protocol 2.
 EVALUATION_LIMIT = {"full": tail.RHO_LIMIT, "partial": SCAN_CAP["partial"]}
 #: The refined bracket [lo, hi] has hi / lo - 1 <= RHO_REL_TOL[protocol]: looser for
@@ -133,7 +134,7 @@ def _check_rho(rho, field_name="rho"):
 @dataclass(frozen=True)
 class H2Point:
     """The true H2 norms of T_{w x-bar} and of the largest pairwise T_{w (x_i - x_j)} at one
-    (rho, delta), each with its rigorous enclosure [lower, upper] (verify.norms).
+    (rho, delta), each with its rigorous enclosure [lower, upper] (verify.numerics.norms).
 
     For the pairwise output the enclosure is [max over pairs of the lower ends, max over
     pairs of the upper ends], which encloses the largest pairwise norm.

@@ -27,7 +27,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 
-from verify.errors import InputError
+from verify.core.errors import InputError
 
 __all__ = ["FAMILIES", "SweepTask", "plan", "run_task", "SweepStore", "run_sweep",
            "DEFAULT_CLAIMS"]
@@ -111,7 +111,7 @@ def plan(families, Ns, seeds, rhos, delta, model, claim_patterns):
     InputError
         An unknown family, or an N, seed or rho that is not valid.
     """
-    from verify.graph import builtin_graph
+    from verify.systems.graph_families import builtin_graph
 
     fams = [f.strip() for f in families.split(",") if f.strip()] if isinstance(
         families, str) else list(families)
@@ -170,10 +170,10 @@ def run_task(task):
 
 
 def _task_rows(task):
-    from verify import api
-    from verify.records import norms_record
-    from verify.threads import limited_blas
-    from verify.workspace import CaseSpec
+    from verify import runs as api
+    from verify.claims.records import norms_record
+    from verify.core.threads import limited_blas
+    from verify.claims.workspace import CaseSpec
 
     with limited_blas():
         sel = api.selection(model=task.model, graphs=[task.graph], rho=[task.rho],
@@ -311,7 +311,7 @@ def run_sweep(tasks, db, workers=1, scheduler=None, quiet=True, on_task=None):
     dict
         ``planned``, ``skipped`` (done before), ``ran``, ``failed`` (internal errors).
     """
-    from verify import progress
+    from verify.core import progress
 
     before = os.environ.get("VERIFY_BLAS_THREADS")
     if (workers > 1 or scheduler) and before is None:

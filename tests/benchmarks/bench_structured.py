@@ -36,10 +36,11 @@ def _one(graph, protocol, rho, delta, route):
     import numpy as np
     import scipy.linalg as sla
 
-    from verify import kron, kron_norms, norms
-    from verify.graph import builtin_graph
-    from verify.threads import limited_blas
-    from verify.workspace import Workspace, default_selection
+    from verify.structured import kron, kron_norms
+    from verify.numerics import norms
+    from verify.systems.graph_families import builtin_graph
+    from verify.core.threads import limited_blas
+    from verify.claims.workspace import Workspace, default_selection
 
     g = builtin_graph(graph)
     ws = Workspace(dataclasses.replace(default_selection(), graphs=(g,)))
@@ -144,7 +145,8 @@ def main(argv=None):
         if prev and "error" not in r and "error" not in prev[1]:
             import math
 
-            slope = (f"  slope {math.log(r['seconds'] / prev[1]['seconds']) / math.log(N / prev[0]):.2f}")
+            rate = math.log(r['seconds'] / prev[1]['seconds']) / math.log(N / prev[0])
+            slope = f"  slope {rate:.2f}"
         print(_line(f"N = {N}", r) + slope, flush=True)
         prev = (N, r)
     if args.json:

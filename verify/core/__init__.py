@@ -1,0 +1,1 @@
+"""The toolkit's floor: errors, named tolerances, BLAS threads, progress bars."""

@@ -1,0 +1,3 @@
+"""The toolkit's version (the one place it is set: pyproject.toml reads it from here)."""
+
+__version__ = "0.1.0"

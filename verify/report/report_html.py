@@ -1,0 +1,237 @@
+"""The report as one self-contained HTML page (figures embedded, no external resources, tables
+that scroll sideways on a phone, print styles) and the verdict table as plain LaTeX, from the
+same :class:`~verify.report.report_doc.ReportContent` as the Markdown.
+"""
+
+import base64
+import html
+from pathlib import Path
+
+from verify.report.report_doc import (DESIGN_COLUMNS, MC_COLUMNS, SECTIONS, VERDICT_HEADER,
+                                      _cell, _corrected, _finding_verdict, _witness_pairs,
+                                      findings, fmt_margin, incomplete_warning, inputs_summary,
+                                      monte_carlo_rows, provenance_rows, rigor_text, short,
+                                      summary_line)
+
+__all__ = ["html_page", "latex_table", "verdict_table_html", "design_table_html"]
+
+
+_CSS = """
+:root { --fg:#1f2328; --muted:#57606a; --line:#d0d7de; --bg:#ffffff; }
+* { box-sizing: border-box; }
+body { font: 15px/1.5 -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; color: var(--fg);
+       background: var(--bg); margin: 0 auto; padding: 1rem; max-width: 72rem; }
+h1 { font-size: 1.6rem; } h2 { font-size: 1.3rem; border-bottom: 1px solid var(--line);
+     padding-bottom: .2rem; margin-top: 2rem; } h3 { font-size: 1.05rem; margin-bottom: .3rem; }
+code { font-family: ui-monospace, SFMono-Regular, Menlo, monospace; font-size: .9em; }
+.scroll { overflow-x: auto; -webkit-overflow-scrolling: touch; margin: .5rem 0 1rem; }
+table { border-collapse: collapse; font-size: .85rem; min-width: 100%; }
+th, td { border: 1px solid var(--line); padding: .25rem .45rem; text-align: left;
+         vertical-align: top; }
+th { background: #f6f8fa; }
+td.num { text-align: right; white-space: nowrap; font-variant-numeric: tabular-nums; }
+.verdict { font-weight: 600; white-space: nowrap; }
+.holds { color: #1a7f37; } .violated { color: #cf222e; } .inconclusive { color: #9a6700; }
+.not_applicable { color: #57606a; }
+.claim { border-left: 4px solid var(--line); padding: .2rem .8rem; margin: 1rem 0; }
+.claim-violated { border-color: #cf222e; } .claim-holds { border-color: #1a7f37; }
+.claim-inconclusive { border-color: #9a6700; }
+.pair { display: flex; flex-wrap: wrap; gap: 1rem; }
+.pair > div { flex: 1 1 20rem; min-width: 0; }
+.witness { background: #fff5f5; padding: .4rem .6rem; border-radius: 4px; }
+.corrected { background: #f0fff4; padding: .4rem .6rem; border-radius: 4px; }
+figure { margin: 1rem 0; page-break-inside: avoid; break-inside: avoid; }
+figure img { max-width: 100%; height: auto; border: 1px solid var(--line); }
+figcaption { color: var(--muted); font-size: .85rem; }
+.muted { color: var(--muted); }
+.warning { background: #fff8c5; border: 1px solid #d4a72c; padding: .5rem .7rem;
+           border-radius: 4px; font-weight: 600; }
+@media print { body { max-width: none; font-size: 10pt; } .scroll { overflow: visible; }
+  h2 { page-break-after: avoid; } a { color: inherit; text-decoration: none; } }
+@media (max-width: 40rem) { body { padding: .5rem; font-size: 14px; }
+  /* on a phone the verdict table keeps claim, verdict, rigor, margin and reason; the
+     reference and coverage are in each claim's section below */
+  table.verdicts th:nth-child(2), table.verdicts td:nth-child(2),
+  table.verdicts th:nth-child(5), table.verdicts td:nth-child(5) { display: none; }
+  td code, th code { overflow-wrap: anywhere; } }
+"""
+
+
+def _e(text):
+    return html.escape(str(text), quote=True)
+
+
+def _html_table(header, rows, numeric=(), table_class=None):
+    head = "".join(f"<th>{_e(h)}</th>" for h in header)
+    body = []
+    for row in rows:
+        cells = []
+        for i, cell in enumerate(row):
+            if isinstance(cell, tuple) and len(cell) == 2 and cell[0] == "html":
+                cells.append(f"<td>{cell[1]}</td>")
+            else:
+                cls = ' class="num"' if i in numeric else ""
+                cells.append(f"<td{cls}>{_e(cell)}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    table = f'<table class="{table_class}">' if table_class else "<table>"
+    return (f'<div class="scroll">{table}<thead><tr>{head}</tr></thead><tbody>'
+            + "".join(body) + "</tbody></table></div>")
+
+
+def _verdict_html(v):
+    return ("html", f'<span class="verdict {_e(v)}">{_e(v)}</span>')
+
+
+def _figure_html(f, inline=True):
+    png = f.files.get("png")
+    if inline and png and Path(png).is_file():
+        data = base64.b64encode(Path(png).read_bytes()).decode("ascii")
+        src = f"data:image/png;base64,{data}"
+    else:
+        src = f"figures/{f.name}.png"
+    return (f'<figure id="fig-{_e(f.name)}"><img src="{src}" alt="{_e(f.title)}" '
+            f'><figcaption><b>{_e(f.title)}.</b> {_e(f.caption)}'
+            "</figcaption></figure>")
+
+
+def verdict_table_html(content, link=True):
+    rows = []
+    for c in content.claims():
+        cid = (("html", f'<a href="#claim-{_e(c["id"])}"><code>{_e(c["id"])}</code></a>')
+               if link else ("html", f"<code>{_e(c['id'])}</code>"))
+        rows.append([cid, c.get("ref", ""), _verdict_html(c["verdict"]), rigor_text(c),
+                     short(c.get("coverage", ""), 90), fmt_margin(c), short(c.get("reason", ""))])
+    return _html_table(VERDICT_HEADER, rows, numeric=(5,), table_class="verdicts")
+
+
+def html_page(content, inline_figures=True):
+    """The report as one HTML page: figures embedded (base64 PNG), no external resources, so
+    it opens offline; the tables scroll sideways on a phone; print styles included."""
+    doc = content.doc
+    parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+             '<meta name="viewport" content="width=device-width, initial-scale=1">',
+             "<title>verify: verification report</title>", f"<style>{_CSS}</style></head><body>",
+             "<h1>Verification report</h1>",
+             "<p>The paper: Liu, Saberi, Stoorvogel, Nojavanzadeh, <i>Scale-free H2 almost state "
+             "synchronization for homogeneous networks of non-introspective agents</i>. "
+             f"<b>{_e(summary_line(content))}</b>.</p>",
+             (f'<p class="warning">{_e(incomplete_warning(content))}</p>'
+              if incomplete_warning(content) else ""),
+             _html_table(("input", "value"), inputs_summary(doc)), _findings_html(content),
+             '<h2 id="verdicts">Verdicts</h2>', verdict_table_html(content),
+             '<p class="muted">Margin: (rhs - lhs) / |rhs| at the worst case (positive: holds by '
+             "that relative margin); (abs) where the right side is 0.</p>"]
+    for title, intro, claims, figs in content.sections():
+        parts.append(f"<h2>{_e(title)}</h2>")
+        if intro:
+            parts.append(f"<p>{_e(intro)}</p>")
+        for c in claims:
+            parts.append(_claim_html(c, [f for f in figs if f.section == c["id"]],
+                                     inline_figures))
+        if title == SECTIONS[-1][1]:
+            parts.append(_monte_carlo_html(content))
+        claim_ids = {c["id"] for c in claims}
+        for f in figs:
+            if f.section not in claim_ids:
+                parts.append(_figure_html(f, inline_figures))
+    if content.design:
+        parts += ['<h2 id="design">Design: the rho a target H2 norm needs</h2>',
+                  f"<p>{_e(content.design_note)}</p>",
+                  design_table_html(content.design)]
+    parts += ['<h2 id="provenance">Provenance</h2>',
+              _html_table(("what", "value"), provenance_rows(doc)), "</body></html>"]
+    return "\n".join(parts) + "\n"
+
+
+def _findings_html(content):
+    found = findings(content)
+    if not found:
+        return "<p>Every claim holds or does not apply.</p>"
+    items = "".join(
+        f'<li><a href="#claim-{_e(c["id"])}"><code>{_e(c["id"])}</code></a> '
+        f'<span class="verdict {_e(c["verdict"])}">{_e(_finding_verdict(c))}</span> '
+        f'<span class="muted">({_e(c.get("ref", ""))})</span>: {_e(short(c.get("reason"), 300))}'
+        "</li>" for c in found)
+    return f'<h2 id="findings">Findings</h2><ul>{items}</ul>'
+
+
+def design_table_html(rows):
+    """The design table (dicts of ``verify.design`` results) as HTML (the Markdown bold of a
+    missed target dropped: the cell says "no")."""
+    return _html_table([h for _, h in DESIGN_COLUMNS],
+                       [[_cell(d.get(k)).replace("**", "") for k, _ in DESIGN_COLUMNS]
+                        for d in rows])
+
+
+def _claim_html(c, figs, inline):
+    v = c["verdict"]
+    parts = [f'<div class="claim claim-{_e(v)}" id="claim-{_e(c["id"])}">',
+             f'<h3><code>{_e(c["id"])}</code>: <span class="verdict {_e(v)}">{_e(v)}</span> '
+             f'<span class="muted">({_e(rigor_text(c))})</span></h3>',
+             f'<p><i>{_e(c.get("ref", ""))}.</i> {_e(c.get("statement", ""))}</p>',
+             f'<p><b>Reason.</b> {_e(c.get("reason", ""))}</p>',
+             f'<p class="muted"><b>Coverage:</b> {_e(c.get("coverage", "") or "-")}. '
+             f'<b>Method:</b> {_e(c.get("method", "") or "-")}. <b>Margin:</b> '
+             f'{_e(fmt_margin(c))}. <b>Uses:</b> {_e(", ".join(c.get("uses", [])) or "-")}.</p>']
+    if v == "violated" and c.get("witness") is not None:
+        witness = _html_table(("field", "value"), [(k, _cell(val)) for k, val in
+                                         _witness_pairs(c["witness"])])
+        corrected = _corrected(c)
+        right = (f'<div class="corrected"><b>Corrected statement</b> ({_e(corrected[1])}):'
+                 f"<p>{_e(corrected[0])}</p></div>") if corrected else ""
+        parts.append(f'<div class="pair"><div class="witness"><b>Witness</b> (the case where '
+                     f"it fails){witness}</div><div>{right}</div></div>")
+    parts += [_figure_html(f, inline) for f in figs]
+    parts.append("</div>")
+    return "\n".join(parts)
+
+
+def _monte_carlo_html(content):
+    rows = monte_carlo_rows(content)
+    if not rows:
+        return ""
+    body = [[_verdict_html(r[k]) if k == "verdict" else _cell(r.get(k)) for k, _ in MC_COLUMNS]
+            for r in rows]
+    return ("<h3>Monte Carlo: E[z'z] under unit-intensity white noise against the squared H2 "
+            "norm</h3><p class=\"muted\">Holds within 3 standard errors, violated beyond 5, "
+            "inconclusive between.</p>"
+            + _html_table([h for _, h in MC_COLUMNS], body, numeric=(2, 3, 5, 6, 7, 8, 9)))
+
+
+# ----------------------------------------------------------------------------- LaTeX
+
+_TEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+                "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
+                "^": r"\textasciicircum{}", "<": r"\textless{}", ">": r"\textgreater{}",
+                "|": r"\textbar{}"}
+
+
+def tex_escape(text):
+    return "".join(_TEX_SPECIAL.get(ch, ch) for ch in str(text))
+
+
+def latex_table(content, reason_width="6.5cm"):
+    """The verdict table as a LaTeX ``tabular`` a paper can ``\\input`` (standard LaTeX only:
+    no package needed; ``\\small`` and the column widths are easy to change)."""
+    doc = content.doc
+    p = doc.get("provenance", {})
+    lines = [f"% verdict table written by verify {p.get('verify', '')} "
+             f"(git {p.get('git') or 'n/a'}, started {p.get('started', '')})",
+             f"% command: {' '.join(p.get('command', []))}",
+             "% \\input{claims.tex} inside a table environment, e.g.",
+             "% \\begin{table}\\centering\\input{claims.tex}\\caption{...}\\end{table}",
+             "{\\small",
+             f"\\begin{{tabular}}{{p{{3.2cm}}p{{3.2cm}}llrp{{{reason_width}}}}}",
+             "\\hline",
+             "claim & reference & verdict & rigor & margin & reason \\\\",
+             "\\hline"]
+    for c in content.claims():
+        verdict = tex_escape(c["verdict"].replace("_", " "))
+        if c["verdict"] == "violated":
+            verdict = f"\\textbf{{{verdict}}}"
+        lines.append(" & ".join([f"\\texttt{{{tex_escape(c['id'])}}}",
+                                 tex_escape(short(c.get("ref", ""), 60)), verdict,
+                                 tex_escape(rigor_text(c)), tex_escape(fmt_margin(c)),
+                                 tex_escape(short(c.get("reason", ""), 160))]) + " \\\\")
+    lines += ["\\hline", "\\end{tabular}}", ""]
+    return "\n".join(lines)

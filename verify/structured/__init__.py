@@ -1,0 +1,1 @@
+"""The Kronecker-structured route for thousands of agents."""

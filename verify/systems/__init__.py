@@ -1,0 +1,2 @@
+"""The systems: the agent model and its files, the graph and its files and validation, the two
+protocols' closed loops."""
