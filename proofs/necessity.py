@@ -149,7 +149,7 @@ def witness_info(source, models, graphs, why, graph_note="", model_kind=None,
 
 
 def _result(claim_id, cases, rigor, reason, basis, ws, method, coverage, details=None,
-            tolerance=None, witness=None):
+            tolerance=None, witness=None, scope=None):
     verdict = claims.combine([c.verdict for c in cases]) if cases else Verdict.INCONCLUSIVE
     if verdict is not Verdict.HOLDS:
         bad = [c for c in cases if c.verdict is verdict] or cases
@@ -160,7 +160,8 @@ def _result(claim_id, cases, rigor, reason, basis, ws, method, coverage, details
     details = {"basis": basis, **(witness or {}), **(details or {})}
     # an exact witness of the general argument settles the necessity as stated; one that
     # witnesses the paper's protocol only (the general claim cited) covers its cases
-    scope = claims.STATEMENT if basis == GENERAL else claims.CASES
+    # (scope: a claim whose statement is about the paper's protocol alone may prove it whole)
+    scope = scope or (claims.STATEMENT if basis == GENERAL else claims.CASES)
     if basis != GENERAL:
         details.setdefault("not_proved", "the necessity for every protocol of the form "
                                          "(protoco1) is cited, not proved: " + basis)

@@ -14,6 +14,7 @@ from proofs.necessity import (BUILT_IN, C_MINPHASE, C_NONMINPHASE, DI_A, DI_B, E
 from verify.certify import certify_lower
 from verify import claims
 from verify.numerics import conditions, norms, riccati, riccati_mp
+from verify.numerics.riccati_obstruction import riccati_zero_obstruction
 from verify.systems import protocols
 from verify.claims import Case, Rigor, Verdict
 from verify.core.errors import VerifyError
@@ -198,11 +199,14 @@ def nec_min_phase(ws):
     control_table = admissibility_table(control, MINPHASE_RHOS, DELTA_GRID, ws.tol)
     mp_count = sum(_high(p) for p in precisions.values())
     total = len(MINPHASE_RHOS) * len(DELTA_GRID)
+    obstruction, proved = _obstruction(witness, cond)
     cases = []
     for rho in MINPHASE_RHOS:
         answers, ctrl = table[rho], control_table[rho]
         ok = ("yes" not in answers and "no" in answers and "yes" in ctrl
               and cond.holds is False)
+        if proved:  # the argument covers every delta; a float "yes" would contradict it
+            ok = "yes" not in answers and "yes" in ctrl
         cases.append(Case(None, rho, None, None, None,
                           Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
                               "deltas": list(DELTA_GRID), "answers": answers,
@@ -213,10 +217,15 @@ def nec_min_phase(ws):
                                         f"{answers.count('unknown')} unknown, "
                                         f"{answers.count('yes')} yes; control (zero at -1) "
                                         f"{ctrl.count('yes')} yes"}))
+    grid = "as a cross-check, " if proved else ""
+    argument = (f"for every rho >= 1 and every delta > 0 by the argument: "
+                f"{obstruction.text()}; " if proved else
+                _not_proved_text(obstruction))
     reason = (f"witnessed for the paper's Protocol 2 only; the general claim rests on "
               f"[saberi-lin-stoorvogel]: {witness.name}"
-              f"{' fails (c) (above)' if source == OWN else ': ' + cond.reason}; on "
-              f"{len(DELTA_GRID)} deltas from {DELTA_GRID[0]:g} to {DELTA_GRID[-1]:g} and rho "
+              f"{' fails (c) (above)' if source == OWN else ': ' + cond.reason}; {argument}"
+              f"{grid}on {len(DELTA_GRID)} deltas from {DELTA_GRID[0]:g} to "
+              f"{DELTA_GRID[-1]:g} and rho "
               f"in {list(MINPHASE_RHOS)} no delta admits Q_rho > 0 (each delta decided 'no' "
               f"in float64 or, where float64 cannot decide, by mpmath at "
               f"{riccati_mp.DEFAULT_DPS} digits ({mp_count} of {total}); any still "
@@ -224,10 +233,17 @@ def nec_min_phase(ws):
               "-1) has admissible deltas at every rho")
     witness_d = witness_info(source, [witness], [], why,
                              "(arespecial3) does not involve the graph")
-    return _result("nec.min_phase_left_invertible", cases, Rigor.NUMERICAL, reason,
-                   LITERATURE, ws, "post-checked Schur solution of (arespecial3) on a delta "
-                   "grid (verify.numerics.riccati.solve_Q)", f"{len(MINPHASE_RHOS)} rho x "
-                   f"{len(DELTA_GRID)} delta", details={
+    method = ("exact: a zero direction of (A, E, C, 0) in the closed right half plane "
+              "excludes Q_rho > 0 for every delta (verify.numerics.riccati_obstruction); "
+              if proved else "")
+    return _result("nec.min_phase_left_invertible", cases,
+                   Rigor.SYMBOLIC if proved else Rigor.NUMERICAL, reason, LITERATURE, ws,
+                   method + "post-checked Schur solution of (arespecial3) on a delta grid "
+                   "(verify.numerics.riccati.solve_Q)",
+                   ("every rho >= 1, every delta; the grid " if proved else "")
+                   + f"{len(MINPHASE_RHOS)} rho x {len(DELTA_GRID)} delta", details={
+                       "obstruction": obstruction.to_dict() if obstruction else None,
+                       "control_obstruction": _control_obstruction(control),
                        "witness_model_data": witness.to_dict(),
                        "control_model": control.to_dict(),
                        "condition": cond.to_dict(), "own_condition": own.to_dict(),
@@ -236,4 +252,28 @@ def nec_min_phase(ws):
                                "(arespecial3) undecidable in float64 on most of the grid "
                                "(mpmath decides those deltas for a selection's own model "
                                "that is not left invertible)"},
-                   tolerance={"delta_grid": list(DELTA_GRID)}, witness=witness_d)
+                   tolerance={"delta_grid": list(DELTA_GRID)}, witness=witness_d,
+                   scope=claims.STATEMENT if proved else None)
+
+
+def _obstruction(witness, cond):
+    """The exact obstruction of the witness and whether it proves the claim for every
+    rho >= 1 (rho^2 > |u|^2 / |x|^2 at rho = 1). Its exact kernel vector at z with Re z >= 0
+    is itself the exact proof that (c) fails; a float test saying (c) holds would contradict
+    it, and then nothing is proved."""
+    obstruction = riccati_zero_obstruction(witness.A, witness.E, witness.C)
+    return obstruction, bool(obstruction and cond.holds is not True and obstruction.covers(1.0))
+
+
+def _not_proved_text(obstruction):
+    if obstruction is None:
+        return ("no exact obstruction (no zero with Re >= 0 and rational parts, or the system "
+                "too large for the exact zero polynomial); ")
+    return (f"the exact obstruction covers rho > {obstruction.rho_bound:.6g} only "
+            f"({obstruction.text()}), not every rho >= 1; ")
+
+
+def _control_obstruction(control):
+    """The negative control: a minimum-phase agent has no obstruction (None)."""
+    found = riccati_zero_obstruction(control.A, control.E, control.C)
+    return found.to_dict() if found else None

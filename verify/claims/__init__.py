@@ -84,7 +84,8 @@ class Result:
         return {
             "id": self.claim.id, "ref": self.claim.ref, "statement": self.claim.statement,
             "uses": list(self.claim.uses), "verdict": self.verdict.value,
-            "rigor": self.rigor.value, "proof_scope": self.proof_scope,
+            "rigor": self.rigor.value,
+            "proof_scope": None if self.rigor is Rigor.NUMERICAL else self.proof_scope,
             "coverage": self.coverage, "method": self.method,
             "margin": _num(self.margin), "margin_kind": self.margin_kind,
             "reason": self.reason, "tolerance": self.tolerance,
