@@ -25,6 +25,7 @@ import numpy as np
 from proofs.cases import (mark_proof, not_applicable_case, hypotheses, argument_from,
                           certify_result, result, searched_beyond)
 from proofs.corrected import corrected_argument
+from proofs.riccati import existence_for_every_rho
 from proofs.theorem1_h2 import STRUCTURAL_ARGUMENT, h2_series, limit_coefficients, loop_h2
 from verify.certify import certify_lower
 from verify import claims
@@ -243,4 +244,6 @@ def thm2_almost(ws):
         cases.append(case)
     return _result(ws, "thm2.almost", cases, "partial", argument_from(ws, ("are.Q",), (
         "the bound holds at every admissible delta; that some delta is admissible for every "
-        "large rho is are.Q's (the paper: minimum phase and left invertible)")))
+        "large rho is are.Q's existence part (proved for an integrator chain by the scaled "
+        "family, else cited: the paper's minimum phase and left invertible)"),
+        parts={"are.Q": existence_for_every_rho}))

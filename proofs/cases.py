@@ -332,20 +332,25 @@ def certify_result(res, cases, argument=None):
     return res
 
 
-def argument_from(ws, uses, reason):
+def argument_from(ws, uses, reason, parts=None):
     """The argument covering what no case reaches, proved when every claim it rests on holds
     with rigor symbolic or certified in this run, for its statement (``proof_scope``
-    "statement"; ``ws.results``; a claim not run counts as not proved)."""
+    "statement"; ``ws.results``; a claim not run counts as not proved).
+
+    ``parts`` maps a use to a predicate on its Result: the argument needs only that part of
+    the claim (are.Q's existence for every rho, not its uniqueness), which the predicate says
+    is proved for every rho even where the claim's own scope is its cases."""
     from verify.claims import STATEMENT, Rigor
 
     results = getattr(ws, "results", None) or {}
+    parts = parts or {}
     missing, cases_only = [], []
     for u in uses:
         r = results.get(u)
         if r is None or r.verdict is not Verdict.HOLDS or r.rigor not in (Rigor.SYMBOLIC,
                                                                            Rigor.CERTIFIED):
             missing.append(u)
-        elif r.proof_scope != STATEMENT:
+        elif r.proof_scope != STATEMENT and not (u in parts and parts[u](r)):
             cases_only.append(u)
     if missing:
         reason += f" (not proved: {', '.join(missing)} not proved in this run)"

@@ -524,6 +524,17 @@ def are_Q(ws):
         "high_precision_rho": sorted(set(high)),
         "float64_trustworthy_up_to": max(float_ok) if float_ok else None,
     }
+    family = ws.Q_family()
+    details["existence"] = family.to_dict()
+    if family.proved:
+        elsewhere = ("for every other rho >= 1 a solution exists, proved (details.existence: "
+                     "the scaled equation enclosed for every Delta of a box), its uniqueness "
+                     "proved at the cases only")
+    else:
+        elsewhere = ("for other rho nothing here computes it: the existence of delta rests on "
+                     "(A, E, C, 0) minimum phase and left invertible "
+                     "(cond.min_phase_left_invertible) through the cited H2 almost "
+                     "disturbance decoupling results [saberi-lin-stoorvogel]")
     result = claims.summarize_cases(
         this, cases, Rigor.NUMERICAL,
         method="Schur and scipy CARE (dual form, indefinite weight) agreeing, or mpmath at "
@@ -533,13 +544,19 @@ def are_Q(ws):
                "positive definite multistart root, Newton from the reference: the route used "
                "is recorded per case); all symmetric solutions from the Hamiltonian",
         coverage=(f"{len(cases)} (rho, delta) cases, rho from {min(c.rho for c in cases):g} to "
-                  f"{max(c.rho for c in cases):g}; for other rho nothing here computes it: the "
-                  "existence of delta rests on (A, E, C, 0) minimum phase and left invertible "
-                  "(cond.min_phase_left_invertible) through the cited H2 almost disturbance "
-                  "decoupling results [saberi-lin-stoorvogel]") if cases else "no case",
+                  f"{max(c.rho for c in cases):g}; {elsewhere}") if cases else "no case",
         tol=ws.tol,
-        holds_reason=_q_holds_reason(cases),
+        holds_reason=_q_holds_reason(cases) + ("; a solution Q_rho > 0 with A_o Hurwitz "
+                                               "exists for every rho >= 1 (proved: "
+                                               "details.existence)" if family.proved else ""),
         details=details)
-    # "for every rho >= 1 there is delta": the cases are proved; other rho rest on the cited
-    # existence result, which the coverage names (no computation here reaches them)
+    # "for every rho >= 1 there is delta": the cases are proved; for other rho the existence
+    # is proved for an integrator chain (details.existence) or cited, and the uniqueness is
+    # not reached: the claim as stated stays proved on its cases only
     return certify_result(result, cases)
+
+
+def existence_for_every_rho(result):
+    """Whether an are.Q result proves that a solution Q_rho > 0 with A_o Hurwitz exists for
+    every rho >= 1 (the part of are.Q that the arguments for every rho rest on)."""
+    return bool(result.details.get("existence", {}).get("proved"))

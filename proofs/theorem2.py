@@ -38,6 +38,7 @@ from proofs.cases import (FINAL_BOUND_REL_ERROR, NETWORK_SIZE_MAX_N, SEARCH_RHO,
                           result, worst_ratio)
 from proofs.cases import argument_from, certify_result, mark_proof
 from proofs.theorem1 import closed_lhp_proof, graph_free_argument, network_block_proof
+from proofs.riccati import existence_for_every_rho
 from verify import certify, claims
 from verify.certify import certify_loops, certify_lyapunov
 from verify.numerics import norms
@@ -552,7 +553,8 @@ def thm2_sync(ws):
         "beyond the cases: (newsystem3) is block triangular (checked symbolically) with blocks "
         "I kron (A - rho BB'P) (all rho >= 1, thm1.hurwitz_A_rhoBBP), I kron A - rho L-bar "
         "kron I (all rho > 0, thm1.hurwitz_T2) and I kron A_o, Hurwitz for the stabilizing "
-        "Q_rho of each rho (are.Q: proved on its cases, its existence for other rho cited)")))
+        "Q_rho of each rho (are.Q: proved on its cases; its existence for every rho proved "
+        "for an integrator chain, else cited)"), parts={"are.Q": existence_for_every_rho}))
 
 
 # ---------------------------------------------------------------------------------------------

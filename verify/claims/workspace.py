@@ -299,6 +299,22 @@ class Workspace:
                 certify_riccati.certified_Q(self.model, rho, delta, self.Q(rho, delta).X)))
         return self.memo(("Q_certified", rho, delta), compute)
 
+    def Q_family(self):
+        """(arespecial3) for every rho >= 1 at once, for an integrator chain: a FamilyProof
+        (verify.certify.certify_riccati_family; ``proved`` False with the reason otherwise)."""
+        from verify.certify import certify_riccati, certify_riccati_family as family
+
+        if not self.certifying:
+            return family.FamilyProof(False, certify_riccati.SWITCHED_OFF)
+
+        def compute():
+            try:
+                return family.prove_existence_for_every_rho(self.model)
+            except certify_riccati.PROOF_ERRORS as exc:
+                return family.FamilyProof(False, f"the proof failed ({type(exc).__name__}: "
+                                                 f"{exc})")
+        return self.memo(("Q_family",), compute)
+
     def W2_certified(self, graph):
         """W2 proved for every rho >= 1 (``verify.certify.certify_w2``): a CertifiedW2, ``proved``
         False with the reason when it is not (never raises for a failed proof)."""
