@@ -24,7 +24,7 @@ from verify.core.errors import VerifyError
 from verify.core.tolerances import DENSE_MAX_N
 
 __all__ = ["decide_by_enclosures", "certify_bound_result", "t3_proof", "final_bound_proof",
-           "scaled_enclosure"]
+           "loop_h2_enclosures", "scaled_enclosure"]
 
 
 def decide_by_enclosures(case, lhs, rhs, what):
@@ -240,18 +240,11 @@ def final_bound_proof(ws, graph, cases, constant, protocol="full", delta=None, s
         for c in cases:
             mark_proof(c, False, "not enclosed: " + missing)
         return cases
-    model = ws.model.with_full_state() if protocol == "full" else ws.model
-    with certify.working_precision():
-        gram = _loop_gramian(ws, graph, model, P, Q, rho, delta, protocol, scaled)
-        if gram is None:
-            for c in cases:
-                mark_proof(c, False, "no float Gramian to start from")
-            return cases
-        xbar, pair = _xbar_and_pairs(gram, graph.N, model.n)
-        if scaled and xbar.proved and pair is not None:
-            xbar = certify_norms.NormEnclosure(*_over_rho(xbar.interval, rho, root=True), True,
-                                               xbar.reason + "; time-scaled loop")
-            pair = _over_rho(pair, rho, root=True)
+    gram, xbar, pair = loop_h2_enclosures(ws, graph, P, Q, rho, delta, protocol)
+    if gram is None:
+        for c in cases:
+            mark_proof(c, False, "no float Gramian to start from")
+        return cases
     rhs = _over_rho(scaled_enclosure(consts.get(constant), float(scale)), rho)
     what = f"H2 and {constant} / rho enclosed" + (f" (times {scale:g})" if scale != 1 else "")
     for c in cases:
@@ -262,6 +255,30 @@ def final_bound_proof(ws, graph, cases, constant, protocol="full", delta=None, s
             continue
         decide_by_enclosures(c, enc.interval if hasattr(enc, "interval") else enc, rhs, what)
     return cases
+
+
+def loop_h2_enclosures(ws, graph, P, Q, rho, delta, protocol):
+    """(Gramian enclosure, x-bar NormEnclosure, [lo, hi] of the largest pairwise H2 norm or
+    None) of the sync-error loop built from the enclosed P (and Q_rho), in the proof's
+    coordinates; Protocol 1 beyond DIRECT_RHO_MAX through the exactly time-scaled loop. All
+    three None when no float Gramian can be had to start from. Memoized in the workspace:
+    the bound claims and example.h2_decreases_in_rho share it."""
+    def compute():
+        model = ws.model.with_full_state() if protocol == "full" else ws.model
+        scaled = protocol == "full" and rho > workspace.DIRECT_RHO_MAX
+        with certify.working_precision():
+            gram = _loop_gramian(ws, graph, model, P, Q, rho, delta, protocol, scaled)
+            if gram is None:
+                return None, None, None
+            xbar, pair = _xbar_and_pairs(gram, graph.N, model.n)
+            if scaled and xbar.proved and pair is not None:
+                xbar = certify_norms.NormEnclosure(*_over_rho(xbar.interval, rho, root=True),
+                                                   True, xbar.reason + "; time-scaled loop")
+                pair = _over_rho(pair, rho, root=True)
+        return gram, xbar, pair
+
+    return ws.memo(("certify.loop_h2", graph.key, protocol, float(rho),
+                    None if delta is None else float(delta)), compute)
 
 
 def _loop_gramian(ws, graph, model, P, Q, rho, delta, protocol, scaled):

@@ -42,10 +42,11 @@ import zlib
 
 import numpy as np
 
-from proofs.cases import NETWORK_SIZE_MAX_N
+from proofs import bound_proofs
+from proofs.cases import NETWORK_SIZE_MAX_N, certify_result, mark_proof
 from verify import claims
 from verify.numerics import conditions, simulate
-from verify.claims import Case, Rigor, Verdict
+from verify.claims import Case, Rigor, Verdict, workspace
 from verify.core.errors import NotApplicableError, UntrustworthyError, VerifyError
 from verify.systems.protocols import pairwise_selector
 from verify.claims.records import pairwise_max
@@ -300,7 +301,7 @@ def _norms_at(ws, graph, rho, spec):
 def _decrease_case(graph, small, large, output, scale=1.0):
     """lhs = H2 at the larger rho (times ``scale``: a negative control), rhs = H2 at the
     smaller; holds when the upper end of lhs is below the lower end of rhs."""
-    (r0, d0, n0), (r1, d1, n1) = small, large
+    (r0, d0, n0, _), (r1, d1, n1, _) = small, large
     v1, lo1, hi1 = (scale * x for x in n1[output][:3])
     v0, lo0, hi0 = n0[output][:3]
     verdict = (Verdict.HOLDS if hi1 < lo0 else Verdict.VIOLATED if lo1 > hi0
@@ -337,11 +338,42 @@ def decrease_cases(ws, scale=1.0):
             except VerifyError as exc:
                 cases += _failed(graph, rho, None, Verdict.INCONCLUSIVE, str(exc), {})
                 continue
-            points.append((rho, delta, nrm))
+            points.append((rho, delta, nrm, _proved_norms(ws, graph, rho, delta)))
         for small, large in zip(points, points[1:]):
-            cases += [_decrease_case(graph, small, large, out, scale)
-                      for out in ("x-bar (stacked)", "largest pair")]
+            for out in ("x-bar (stacked)", "largest pair"):
+                case = _decrease_case(graph, small, large, out, scale)
+                cases.append(_prove_decrease(case, small[3], large[3], out, scale))
     return cases
+
+
+def _proved_norms(ws, graph, rho, delta):
+    """{"x-bar (stacked)": [lo, hi], "largest pair": [lo, hi]} of Protocol 2's loop at one
+    case, proved in ball arithmetic (bound_proofs.loop_h2_enclosures, shared with
+    thm2.bound_W), or a str saying why there is none."""
+    if not ws.certifying:
+        return "the proofs are switched off (VERIFY_CERTIFY=0)"
+    if ws.structured(graph):
+        return f"N = {graph.N}: the Gramian proof is dense"
+    P, Q = ws.P_certified(), ws.Q_certified(rho, delta)
+    if not (P.proved and Q.proved):
+        return "not enclosed: " + (P.reason if not P.proved else Q.reason)
+    gram, xbar, pair = bound_proofs.loop_h2_enclosures(ws, graph, P, Q, rho, delta, "partial")
+    if gram is None or not xbar.proved or pair is None:
+        return ("no float Gramian to start from" if gram is None else
+                "the H2 norm is not enclosed: " + (gram.reason if not gram.proved
+                                                   else "a pair's Gramian block"))
+    return {"x-bar (stacked)": list(xbar.interval), "largest pair": list(pair)}
+
+
+def _prove_decrease(case, small, large, output, scale):
+    """Decide the case again on the proved enclosures: H2 at the larger rho (times scale)
+    against H2 at the smaller."""
+    missing = next((p for p in (small, large) if isinstance(p, str)), None)
+    if missing is not None:
+        return mark_proof(case, False, missing)
+    lhs = bound_proofs.scaled_enclosure(large[output], float(scale), float(scale))
+    return bound_proofs.decide_by_enclosures(case, lhs, small[output],
+                                             "both H2 norms enclosed")
 
 
 @claims.claim(
@@ -366,4 +398,10 @@ def example_h2_decreases_in_rho(ws):
         holds_reason="the H2 norm decreases strictly between every consecutive rho, beyond "
                      "the error bounds (margin: relative decrease at the smallest step)")
     res.tolerance = {**res.tolerance, "stochastic": TOLERANCES}
-    return res
+    paper = ([s[0] for s in specs] == list(workspace.PAPER_RHO)
+             and all(s[1] == workspace.PAPER_DELTA for s in specs))
+    # the statement is about the example's cases alone: proving each of them proves it
+    argument = ({"proved": True, "reason": "the statement is about the example's cases "
+                 "(rho = 4, 6, 10 at delta = 0.0004): each consecutive pair is proved"}
+                if paper else None)
+    return certify_result(res, cases, argument)

@@ -10,7 +10,7 @@ import scipy.linalg as sla
 from proofs import stochastic as st
 from verify import claims
 from verify.numerics import simulate
-from verify.claims import Verdict
+from verify.claims import Rigor, Verdict
 from verify.core.errors import UntrustworthyError
 from verify.systems.graph_families import builtin_graph
 from verify.systems.model import builtin_model
@@ -202,9 +202,48 @@ def test_h2_decreases_in_rho_holds_on_paper_cases(ws3):
 
 
 def test_h2_decreases_negative_control(ws3):
-    # doubling the norm at the larger rho must come out violated (ratio H2(6)/H2(4) ~ 0.74)
+    # doubling the norm at the larger rho must come out violated (ratio H2(6)/H2(4) ~ 0.74),
+    # and the violation is proved on the enclosures of the doubled norm
     cases = st.decrease_cases(ws3, scale=2.0)
     assert all(c.verdict is Verdict.VIOLATED for c in cases)
+    assert all(c.extra["proof"]["proved"] for c in cases)
+
+
+def test_h2_decreases_is_proved_for_the_statement(ws3):
+    res = claims.REGISTRY["example.h2_decreases_in_rho"].check(ws3)
+    assert res.rigor is Rigor.CERTIFIED and res.proof_scope == claims.STATEMENT
+    for c in res.cases:
+        assert c.extra["proof"]["proved"], c.extra["proof"]
+        # the float value (Gramian with its a-priori error bound) inside the ball enclosure,
+        # up to that bound: two ways to the same norm
+        assert c.lhs_enclosure[0] <= c.lhs * (1 + 1e-6)
+        assert c.lhs <= c.lhs_enclosure[1] * (1 + 1e-6)
+
+
+def test_h2_decreases_on_other_cases_is_proved_for_those_cases_only():
+    ws = _ws(cases=[CaseSpec(r, 0.001, "paper") for r in (4.0, 6.0, 10.0)])
+    res = claims.REGISTRY["example.h2_decreases_in_rho"].check(ws)
+    assert res.verdict is Verdict.HOLDS and res.rigor is Rigor.CERTIFIED
+    assert res.proof_scope == claims.CASES  # delta = 0.001 is not the example's
+
+
+def test_h2_decreases_without_a_proof_stays_numerical(monkeypatch):
+    # negative control of the proof step alone: the float verdicts hold, but enclosures that
+    # overlap prove nothing, so the claim is not certified
+    from proofs import bound_proofs
+
+    real = bound_proofs.loop_h2_enclosures
+
+    def widened(*args, **kwargs):
+        gram, xbar, pair = real(*args, **kwargs)
+        return gram, xbar, [pair[0] * 0.5, pair[1] * 2.0]
+
+    monkeypatch.setattr(bound_proofs, "loop_h2_enclosures", widened)
+    res = claims.REGISTRY["example.h2_decreases_in_rho"].check(_ws(cases=_paper_only()))
+    assert res.verdict is Verdict.HOLDS and res.rigor is Rigor.NUMERICAL
+    pairs = [c for c in res.cases if c.extra["output"] == "largest pair"]
+    assert pairs and not any(c.extra["proof"]["proved"] for c in pairs)
+    assert "overlap" in pairs[0].extra["proof"]["reason"]
 
 
 def test_h2_decreases_independently_of_the_case_order():
