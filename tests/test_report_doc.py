@@ -237,3 +237,66 @@ def test_corrected_statement_fares_by_its_cases_and_missing_values_are_not_failu
     cases[0]["corrected_holds"] = False
     assert report_doc._corrected(c)[1].startswith("checked: FAILS on 1 of 2 evaluated cases")
     assert report_doc._corrected(claim("x", details={})) is None
+
+
+# --------------------------------------------------------------------- the corrected theorems
+
+def corrected_claim(cid, proof_scope="statement", verdict="holds", rigor="certified",
+                    enclosures=(("paper-N3", 130.12316798276794, 130.7550079532254),)):
+    args = {g: {"proved": True, "K_enclosure": [lo, hi], "K": hi} for g, lo, hi in enclosures}
+    c = claim(cid, verdict, 0.9, details={"arguments": args})
+    c.update(rigor=rigor, proof_scope=proof_scope)
+    return c
+
+
+def theorems_of(*claims):
+    return report_doc.corrected_theorems(report_doc.ReportContent(document(list(claims))))
+
+
+def test_a_corrected_theorem_proved_for_its_statement_is_printed_with_its_constants():
+    (t,) = theorems_of(corrected_claim("thm1.corrected"))
+    assert t["proved"] and t["title"] == "Theorem 1" and "every rho >= 1" in t["scope"]
+    assert t["constants"] == [("paper-N3", 130.12316798276794, 130.7550079532254)]
+    content = report_doc.ReportContent(document([corrected_claim("thm1.corrected")]))
+    tex = report_html.latex_table(content)
+    # the constant rounded up, never below the proved upper end
+    assert r"\textbf{Theorem 1 (corrected).}" in tex and r"$M_c \le 130.756$" in tex
+    md = report_doc.markdown(content)
+    assert "## Corrected theorems" in md and "| paper-N3 | 130.123 | 130.756 |" in md
+    assert "Corrected theorems" in report_html.html_page(content)
+
+
+@pytest.mark.parametrize("change, says", [
+    ({"proof_scope": "cases"}, "evaluated cases only"),
+    ({"rigor": "numerical", "proof_scope": None}, "evaluated cases only"),
+    ({"verdict": "violated"}, "not proved: violated")])
+def test_a_corrected_theorem_not_proved_for_every_rho_says_so(change, says):
+    c = corrected_claim("thm2.corrected")
+    c.update(change)
+    (t,) = theorems_of(c)
+    assert not t["proved"] and says in t["scope"]
+    tex = report_html.latex_table(report_doc.ReportContent(document([c])))
+    assert r"\emph{proved for every rho" not in tex and "(corrected; not proved here)" in tex
+
+
+def test_a_graph_whose_constant_is_not_proved_keeps_the_theorem_unproved():
+    c = corrected_claim("thm1.corrected")
+    c["details"]["arguments"]["paper-N20"] = {"proved": False, "K_enclosure": None}
+    (t,) = theorems_of(c)
+    assert not t["proved"] and [g for g, _, _ in t["constants"]] == ["paper-N3"]
+
+
+def test_no_corrected_claim_in_the_run_prints_no_theorem():
+    assert theorems_of(claim("cond.spanning_tree")) == []
+    assert "Corrected theorems" not in report_doc.markdown(
+        report_doc.ReportContent(document([claim("cond.spanning_tree")])))
+
+
+@pytest.mark.parametrize("x", [130.7550079532254, 1.23e-7, 66464.91186459284, 2.0, -3.14159265,
+                               9.999999999e5, 1e-300, 7.0e22])
+def test_outward_rounding_never_crosses_the_value(x):
+    from decimal import Decimal
+
+    assert Decimal(report_doc.fmt_outward(x, True)) >= Decimal(x)
+    assert Decimal(report_doc.fmt_outward(x, False)) <= Decimal(x)
+    assert len(Decimal(report_doc.fmt_outward(x, True)).normalize().as_tuple().digits) <= 6

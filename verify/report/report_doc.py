@@ -117,6 +117,20 @@ def fmt_number(x, digits=4):
     return f"{x:.{digits}g}"
 
 
+def fmt_outward(x, up, digits=6):
+    """x rounded outward to ``digits`` significant digits (up for an upper bound, down for a
+    lower one), exactly (decimal): a printed proved constant is never below the proved one."""
+    from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
+
+    x = float(x)
+    if not math.isfinite(x) or x == 0:
+        return fmt_number(x)
+    d = Decimal(x)
+    step = Decimal(1).scaleb(d.adjusted() - digits + 1)
+    q = d.quantize(step, rounding=ROUND_CEILING if up else ROUND_FLOOR).normalize()
+    return format(q, "g")
+
+
 def fmt_margin(claim):
     m = claim.get("margin")
     if m is None:
@@ -183,6 +197,60 @@ def _corrected(claim):
     if marks and unchecked:
         how += f"; {unchecked} case(s) without values not checked"
     return statement, how
+
+
+#: The corrected theorems a run can prove: (claim, title, constant, protocol).
+CORRECTED_THEOREMS = (
+    ("thm1.corrected", "Theorem 1", "M_c", "Protocol 1 (full-state coupling)"),
+    ("thm2.corrected", "Theorem 2", "W_c", "Protocol 2 (partial-state coupling)"))
+
+
+def corrected_theorems(content):
+    """The corrected theorems as this run proved them, for an erratum: a list of dicts with
+    ``id``, ``title``, ``protocol``, ``statement``, ``constant``, ``proved`` (True only for a
+    holding verdict, symbolic or certified, for the statement: every rho >= 1), ``scope``
+    (the interval of rho proved, or what is missing) and ``constants``: (graph, lower, upper)
+    of the proved enclosure of the constant on each graph (the upper end is the constant the
+    theorem may print)."""
+    by_id = {c["id"]: c for c in content.claims()}
+    out = []
+    for cid, title, constant, protocol in CORRECTED_THEOREMS:
+        c = by_id.get(cid)
+        if c is None:
+            continue
+        args = (c.get("details") or {}).get("arguments") or {}
+        constants = [(g, a["K_enclosure"][0], a["K_enclosure"][1]) for g, a in args.items()
+                     if a.get("proved") and a.get("K_enclosure")]
+        proved = (c["verdict"] == "holds" and c.get("rigor") in ("symbolic", "certified")
+                  and c.get("proof_scope") == "statement" and len(constants) == len(args) > 0)
+        if proved:
+            scope = "proved for every rho >= 1 (" + rigor_text(c) + ")"
+        elif c["verdict"] == "holds":
+            scope = ("not proved for every rho >= 1: it holds on the evaluated cases only ("
+                     f"{rigor_text(c)}; {c.get('coverage') or 'no coverage recorded'})")
+        else:
+            scope = f"not proved: {c['verdict']} ({short(c.get('reason'), 200)})"
+        out.append({"id": cid, "title": title, "protocol": protocol, "constant": constant,
+                    "statement": c.get("statement", ""), "proved": proved, "scope": scope,
+                    "constants": constants})
+    return out
+
+
+def _md_corrected_theorems(content):
+    theorems = corrected_theorems(content)
+    if not theorems:
+        return []
+    out = ["## Corrected theorems", "",
+           "The paper's bounds M / rho and W / rho fail (Findings); these corrected statements "
+           "are what this run proves, with the constant's proved enclosure on each graph.", ""]
+    for t in theorems:
+        out += [f"**{t['title']} (corrected), {t['protocol']}**: {t['statement']} "
+                f"*{t['scope']}.*", ""]
+        if t["constants"]:
+            out += [_md_table(("graph", f"{t['constant']} >=", f"{t['constant']} <="),
+                              [(g, fmt_outward(lo, False), fmt_outward(hi, True))
+                               for g, lo, hi in t["constants"]]), ""]
+    return out
 
 
 def _witness_pairs(w):
@@ -321,6 +389,7 @@ def markdown(content, figure_prefix="figures"):
         out += [f"> **{incomplete_warning(content)}**", ""]
     out += [_md_table(("input", "value"), inputs_summary(doc)), ""]
     out += _md_findings(content)
+    out += _md_corrected_theorems(content)
     out += ["## Verdicts", "",
             _md_table(VERDICT_HEADER, verdict_table_rows(content)), "",
             "Margin: (rhs - lhs) / |rhs| at the worst case (positive: holds by that "

@@ -9,9 +9,9 @@ from pathlib import Path
 
 from verify.report.report_doc import (DESIGN_COLUMNS, MC_COLUMNS, SECTIONS, VERDICT_HEADER,
                                       _cell, _corrected, _finding_verdict, _witness_pairs,
-                                      findings, fmt_margin, incomplete_warning, inputs_summary,
-                                      monte_carlo_rows, provenance_rows, rigor_text, short,
-                                      summary_line)
+                                      corrected_theorems, findings, fmt_margin, fmt_outward,
+                                      incomplete_warning, inputs_summary, monte_carlo_rows,
+                                      provenance_rows, rigor_text, short, summary_line)
 
 __all__ = ["html_page", "latex_table", "verdict_table_html", "design_table_html"]
 
@@ -118,6 +118,7 @@ def html_page(content, inline_figures=True):
              (f'<p class="warning">{_e(incomplete_warning(content))}</p>'
               if incomplete_warning(content) else ""),
              _html_table(("input", "value"), inputs_summary(doc)), _findings_html(content),
+             _corrected_theorems_html(content),
              '<h2 id="verdicts">Verdicts</h2>', verdict_table_html(content),
              '<p class="muted">Margin: (rhs - lhs) / |rhs| at the worst case (positive: holds by '
              "that relative margin); (abs) where the right side is 0.</p>"]
@@ -153,6 +154,25 @@ def _findings_html(content):
         f'<span class="muted">({_e(c.get("ref", ""))})</span>: {_e(short(c.get("reason"), 300))}'
         "</li>" for c in found)
     return f'<h2 id="findings">Findings</h2><ul>{items}</ul>'
+
+
+def _corrected_theorems_html(content):
+    theorems = corrected_theorems(content)
+    if not theorems:
+        return ""
+    parts = ['<h2 id="corrected-theorems">Corrected theorems</h2>',
+             "<p>The paper's bounds M / rho and W / rho fail (Findings); these corrected "
+             "statements are what this run proves, with the constant's proved enclosure on "
+             "each graph (rounded outward).</p>"]
+    for t in theorems:
+        parts.append(f"<p><b>{_e(t['title'])} (corrected), {_e(t['protocol'])}</b>: "
+                     f"{_e(t['statement'])} <i>{_e(t['scope'])}.</i></p>")
+        if t["constants"]:
+            k = t["constant"]
+            parts.append(_html_table(("graph", f"{k} >=", f"{k} <="),
+                                     [(g, fmt_outward(lo, False), fmt_outward(hi, True))
+                                      for g, lo, hi in t["constants"]], numeric=(1, 2)))
+    return "\n".join(parts)
 
 
 def design_table_html(rows):
@@ -233,5 +253,37 @@ def latex_table(content, reason_width="6.5cm"):
                                  tex_escape(short(c.get("ref", ""), 60)), verdict,
                                  tex_escape(rigor_text(c)), tex_escape(fmt_margin(c)),
                                  tex_escape(short(c.get("reason", ""), 160))]) + " \\\\")
-    lines += ["\\hline", "\\end{tabular}}", ""]
+    lines += ["\\hline", "\\end{tabular}}", ""] + latex_corrected_theorems(content)
     return "\n".join(lines)
+
+
+_TEX_NORM_BOUND = (r"$\|T_{w\bar x}\|_{H_2} < K/\sqrt{\rho}$ and "
+                   r"$\|T_{w(x_i - x_j)}\|_{H_2} < K/\sqrt{\rho}$ for every $\rho \ge 1$")
+#: The corrected statements in LaTeX (the plain-text ones are the claims' statements).
+_TEX_STATEMENTS = {
+    "thm1.corrected": (_TEX_NORM_BOUND.replace("K", "M_c") + r", where $M_c = \|\Pi\|\sqrt{(N-1)"
+                       r"\,\mathrm{tr}(P^{-1})}\,(\|X\| + W_2\|B'P\|\,\|BX\|)$"),
+    "thm2.corrected": (_TEX_NORM_BOUND.replace("K", "W_c") + r" and every admissible $\delta$, "
+                       r"where $W_c = \|\Pi\|\sqrt{(N-1)\,\mathrm{tr}(P^{-1})}\,(\|X\| + "
+                       r"W_2\|B'P\|(\|\bar L\| + \|BX\|))$"),
+}
+
+
+def latex_corrected_theorems(content):
+    """The corrected theorems this run proved, as LaTeX paragraphs after the table (standard
+    LaTeX; in a table float or in the text), each with the interval of rho proved and its
+    constant on each graph, rounded outward."""
+    theorems = corrected_theorems(content)
+    if not theorems:
+        return []
+    lines = ["% the corrected theorems as this run proved them (for an erratum)"]
+    for t in theorems:
+        k = t["constant"]
+        consts = "; ".join(f"on \\texttt{{{tex_escape(g)}}}: ${k} \\le {fmt_outward(hi, True)}$"
+                           for g, _, hi in t["constants"])
+        label = "(corrected)" if t["proved"] else "(corrected; not proved here)"
+        lines += [f"\\par\\medskip\\noindent\\textbf{{{t['title']} {label}.}} "
+                  f"{tex_escape(t['protocol'])}: {_TEX_STATEMENTS[t['id']]}. "
+                  f"\\emph{{{tex_escape(t['scope'])}.}}"
+                  + (f" Constants: {consts}." if consts else ""), ""]
+    return lines
