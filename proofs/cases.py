@@ -122,19 +122,24 @@ def corrected_phrase(cases):
     return "holds on every case"
 
 
-def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=None):
+def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=None,
+                      rhs_low=None):
     """The two cases of a final H2 bound (thm1.bound_M, thm2.bound_W): the stacked x-bar and
     the largest pairwise x_i - x_j (from the same Gramian), each against ``rhs`` and, as
-    ``corrected_holds``, against the corrected bound."""
+    ``corrected_holds``, against the corrected bound. ``rhs_low``: where the bound is known
+    only to lie in [rhs_low, rhs] (its constant built on W2's enclosure), a case holds below
+    rhs_low and is violated above rhs only."""
     from verify.claims.records import pairwise_max
 
     base = dict(extra or {})
-    case = bound_case(graph.name, rho, (h2.value, h2.lower, h2.upper), rhs,
-                      FINAL_BOUND_REL_ERROR * rhs,
+    error = FINAL_BOUND_REL_ERROR * rhs
+    if rhs_low is not None and rhs_low < rhs:
+        base["bound_range"] = [rhs_low, rhs]
+        rhs, error = 0.5 * (rhs_low + rhs), 0.5 * (rhs - rhs_low) + error
+    case = bound_case(graph.name, rho, (h2.value, h2.lower, h2.upper), rhs, error,
                       extra={**base, "output": "x-bar (stacked, node N as reference)"})
     arg, value, lo, hi, _, _ = pairwise_max(h2, graph.N, n)
-    pair = bound_case(graph.name, rho, (value, lo, hi), rhs,
-                      FINAL_BOUND_REL_ERROR * rhs,
+    pair = bound_case(graph.name, rho, (value, lo, hi), rhs, error,
                       extra={**base, "output": f"pairwise x_{arg[0]} - x_{arg[1]} (the "
                                                "largest pair)", "pair": list(arg)})
     for c, upper in ((case, h2.upper), (pair, hi)):
@@ -142,7 +147,10 @@ def final_bound_cases(graph, rho, h2, n, rhs, corrected, name, constant, extra=N
                         "corrected_holds": corrected_verdict(upper, corrected),
                         "ratio": ratio(c.lhs, rhs),
                         "reason": f"{c.extra['output']}: H2 {c.lhs:.4g} vs {name}/rho "
-                                  f"{rhs:.4g} (ratio {ratio(c.lhs, rhs):.3g})"})
+                                  + (f"{rhs:.4g}" if "bound_range" not in base else
+                                     f"in [{base['bound_range'][0]:.4g}, "
+                                     f"{base['bound_range'][1]:.4g}] (W2 enclosed with a gap)")
+                                  + f" (ratio {ratio(c.lhs, rhs):.3g})"})
     return case, pair
 
 
@@ -329,17 +337,25 @@ def certify_result(res, cases, argument=None):
                          (", and the argument in details.certification" if argument_ok else
                           " (the rest is not proved: details.certification.argument)"
                           if argument else " (only the cases: no argument covers the rest)"))
+    elif res.verdict is Verdict.HOLDS and counted and argument_ok and argument.get("covers_cases"):
+        # the argument proves the whole statement, the evaluated cases among its instances:
+        # their float checks are cross-checks (none of them contradicts it: the claim holds)
+        res.rigor, res.proof_scope = Rigor.CERTIFIED, STATEMENT
+        res.coverage += (f"; proved by the argument for every instance, the {len(missing)} "
+                         "case(s) not proved on their own among them (details.certification)")
     return res
 
 
-def argument_from(ws, uses, reason, parts=None):
+def argument_from(ws, uses, reason, parts=None, covers_cases=False):
     """The argument covering what no case reaches, proved when every claim it rests on holds
     with rigor symbolic or certified in this run, for its statement (``proof_scope``
     "statement"; ``ws.results``; a claim not run counts as not proved).
 
     ``parts`` maps a use to a predicate on its Result: the argument needs only that part of
     the claim (are.Q's existence for every rho, not its uniqueness), which the predicate says
-    is proved for every rho even where the claim's own scope is its cases."""
+    is proved for every rho even where the claim's own scope is its cases. ``covers_cases``:
+    the argument proves every instance of the statement, the evaluated cases included, so a
+    case not proved on its own does not keep the claim numerical (certify_result)."""
     from verify.claims import STATEMENT, Rigor
 
     results = getattr(ws, "results", None) or {}
@@ -357,4 +373,5 @@ def argument_from(ws, uses, reason, parts=None):
     if cases_only:
         reason += (f" (not proved beyond the cases: {', '.join(cases_only)} is proved on its "
                    "evaluated cases only)")
-    return {"proved": not missing and not cases_only, "reason": reason, "rests_on": list(uses)}
+    return {"proved": not missing and not cases_only, "reason": reason, "rests_on": list(uses),
+            "covers_cases": bool(covers_cases)}

@@ -286,7 +286,8 @@ def bound_M_pair(ws, graph, rho):
     const = ws.constants(graph)
     h2 = loop_h2(ws, graph, rho)
     return final_bound_cases(graph, rho, h2, ws.model.n, const["M"] / rho,
-                             const["M_corrected"] / np.sqrt(rho), "M", const["M"])
+                             const["M_corrected"] / np.sqrt(rho), "M", const["M"],
+                             rhs_low=const["M_lower"] / rho if "M_lower" in const else None)
 
 
 def _bound_M_cases(ws):

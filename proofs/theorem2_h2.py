@@ -194,7 +194,8 @@ def bound_W_pair(ws, graph, rho, spec, origin, scale=1.0):
     h2 = loop_h2(ws, graph, rho, delta)
     case, pair = final_bound_cases(
         graph, rho, h2, ws.model.n, rhs, corrected, "W", const["W"],
-        extra={"delta_spec": spec, "delta_how": how, "origin": origin})
+        extra={"delta_spec": spec, "delta_how": how, "origin": origin},
+        rhs_low=scale * const["W_lower"] / rho if "W_lower" in const else None)
     case.delta = pair.delta = delta
     if origin not in ("search", "tail"):
         case.extra["original_coordinates"] = original_h2(ws, graph, rho, delta)

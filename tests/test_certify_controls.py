@@ -24,7 +24,7 @@ def test_w2_piece_refuses_a_level_the_float_screen_would_accept(monkeypatch):
     every candidate: only the ball proof at the piece's ends can refuse it."""
     graph = builtin_graph("paper-N3")
     A = builtin_model("paper").A
-    fam = certify_w2._Family(A, graph)
+    fam = certify_w2.Family.network(A, graph)
     h1 = norms.hinf_norm(fam.float(1.0), fam.I, fam.I).lower
     monkeypatch.setattr(certify_w2, "_float_lmi_negative", lambda *args: True)
     ok, why = certify_w2._piece(fam, 0.9, 1.0, 0.999 * h1)

@@ -144,7 +144,7 @@ def test_certified_w2_on_a_graph_that_needs_several_pieces():
 
 def test_w2_negative_controls():
     graph = builtin_graph("paper-N3")
-    fam = certify_w2._Family(builtin_model("paper").A, graph)
+    fam = certify_w2.Family.network(builtin_model("paper").A, graph)
     h1 = _h_dense(builtin_model("paper").A, graph, [1.0])[0]
     # a level below the value at eps = 1 is never proved on a piece containing it
     assert certify_w2._piece(fam, 0.9, 1.0, 0.999 * h1)[0] is False

@@ -26,7 +26,7 @@ from verify.certify.certify_norms import hinf_lower, prove_brl
 from verify.core.errors import VerifyError
 from verify.core.tolerances import DEFAULT
 
-__all__ = ["CertifiedW2", "certify_W2", "TARGET_GAP", "MAX_PIECES"]
+__all__ = ["CertifiedW2", "Family", "certify_W2", "certify_family", "TARGET_GAP", "MAX_PIECES"]
 
 #: The upper bound aims at this factor above the best lower bound (1 %).
 TARGET_GAP = 0.01
@@ -78,20 +78,24 @@ class CertifiedW2:
                 "reason": self.reason}
 
 
-class _Family:
-    """A_eps = eps K - L in ball arithmetic (K = I kron A, L = L-bar kron I, exact) and as
-    floats."""
+class Family:
+    """A_eps = eps K - L in ball arithmetic and as floats (the midpoints)."""
 
-    def __init__(self, A, graph):
+    def __init__(self, K, L):
+        self.K, self.L = K, L
+        self.q = K.nrows()
+        self.Kf = certify.mid_rad(K)[0]
+        self.Lf = certify.mid_rad(L)[0]
+        self.I = np.eye(self.q)
+
+    @classmethod
+    def network(cls, A, graph):
+        """K = I kron A, L = L-bar kron I (exact)."""
         from flint import arb_mat
 
         n, k = A.shape[0], graph.N - 1
-        self.q = n * k
-        self.K = certify.ball_kron(arb_mat(np.eye(k).tolist()), certify.ball_matrix(A))
-        self.L = certify.ball_kron(reduced_laplacian_ball(graph), arb_mat(np.eye(n).tolist()))
-        self.Kf = np.kron(np.eye(k), A)
-        self.Lf = certify.mid_rad(self.L)[0]
-        self.I = np.eye(self.q)
+        return cls(certify.ball_kron(arb_mat(np.eye(k).tolist()), certify.ball_matrix(A)),
+                   certify.ball_kron(reduced_laplacian_ball(graph), arb_mat(np.eye(n).tolist())))
 
     def ball(self, eps):
         from flint import arb
@@ -194,14 +198,20 @@ def certify_W2(A, graph, tol=DEFAULT, target=TARGET_GAP, max_pieces=MAX_PIECES):
     """
     A = np.asarray(A, float)
     with certify.working_precision():
-        fam = _Family(A, graph)
-        cache = {}
+        return certify_family(Family.network(A, graph), tol, target, max_pieces)
 
-        def h(eps):
-            if eps not in cache:
-                cache[eps] = _float_hinf(fam, eps, tol)
-            return cache[eps]
 
+def certify_family(fam, tol=DEFAULT, target=TARGET_GAP, max_pieces=MAX_PIECES):
+    """sup over eps in [0, 1] of ||(sI - A_eps)^-1||_Hinf, A_eps = eps K - L (a ``Family``,
+    ball data allowed: the enclosure holds for every member), proved by eps pieces."""
+    cache = {}
+
+    def h(eps):
+        if eps not in cache:
+            cache[eps] = _float_hinf(fam, eps, tol)
+        return cache[eps]
+
+    with certify.working_precision():
         try:
             gamma0 = (1 + target / 2) * max(h(e)[1] for e in ESTIMATE_GRID)
             pieces, failure = _partition(fam, h, float(gamma0), target, max_pieces)

@@ -316,9 +316,10 @@ class Workspace:
         return self.memo(("Q_family",), compute)
 
     def W2_certified(self, graph):
-        """W2 proved for every rho >= 1 (``verify.certify.certify_w2``): a CertifiedW2, ``proved``
-        False with the reason when it is not (never raises for a failed proof)."""
-        from verify.certify import certify_riccati, certify_w2
+        """W2 proved for every rho >= 1: a CertifiedW2 (``verify.certify.certify_w2``, dense, up
+        to DENSE_MAX_N; ``certify_w2_modal``, agent-size modes, beyond), ``proved`` False with
+        the reason when it is not (never raises for a failed proof)."""
+        from verify.certify import certify_riccati, certify_w2, certify_w2_modal
 
         def unproved(reason):
             return certify_w2.CertifiedW2(0.0, np.inf, False, reason=reason)
@@ -327,10 +328,9 @@ class Workspace:
             return unproved(certify_riccati.SWITCHED_OFF)
 
         def compute():
-            if self.structured(graph):
-                return unproved(f"not attempted for N = {graph.N} > {DENSE_MAX_N}: the "
-                                "bounded-real certificates are dense")
             try:
+                if self.structured(graph):
+                    return certify_w2_modal.certify_W2_modal(self.model.A, graph, self.tol)
                 return certify_w2.certify_W2(self.model.A, graph, self.tol)
             except certify_riccati.PROOF_ERRORS as exc:
                 return unproved(f"the proof failed ({type(exc).__name__}: {exc})")
@@ -479,18 +479,40 @@ class Workspace:
 
         def compute():
             if self.structured(graph):
-                raise UntrustworthyError(
-                    f"W2 needs upper bounds on ||T2^-1||_Hinf from the dense Hamiltonian "
-                    f"method, run for N <= {DENSE_MAX_N} only (N = {graph.N}); the structured "
-                    "route gives lower bounds only")
+                return self._W2_modal(graph)
             return bounds.compute_W2(self.model.A, np.asarray(graph.reduced_laplacian(), float),
                                      self.tol)
 
         return self.memo(("W2", graph.key), compute)
 
-    def constants(self, graph):
-        """M, W, the corrected M_c, W_c and the norms they are made of, with W2's upper value."""
+    def _W2_modal(self, graph):
+        """W2 beyond DENSE_MAX_N: the proved modal enclosure (W2_certified), as a W2Result
+        whose [lower, upper] is that enclosure (a gap up to kappa(V): the constants built on
+        it then carry the gap, see ``constants``)."""
         from verify.claims import bounds
 
-        return self.memo(("constants", graph.key), lambda: bounds.constants(
-            self.model, graph, self.P().X, self.W2(graph).upper))
+        cw = self.W2_certified(graph)
+        if not cw.proved:
+            raise UntrustworthyError(
+                f"W2 for N = {graph.N} > {DENSE_MAX_N} comes from the modal bound only "
+                f"(verify.certify.certify_w2_modal), not proved here: {cw.reason}")
+        eps = cw.at.get("lower_eps", 0.0)
+        return bounds.W2Result(cw.lower, cw.upper, float(eps),
+                               [{"epsilon": eps, "lower": cw.lower, "upper": cw.upper}])
+
+    def constants(self, graph):
+        """M, W, the corrected M_c, W_c and the norms they are made of, with W2's upper value;
+        where W2 is known only up to a gap (the modal bound beyond DENSE_MAX_N), also
+        ``M_lower``, ``W_lower``: M and W at W2's lower end (the paper's M and W lie
+        between)."""
+        from verify.claims import bounds
+
+        def compute():
+            w2 = self.W2(graph)
+            out = bounds.constants(self.model, graph, self.P().X, w2.upper)
+            if self.structured(graph):
+                low = bounds.constants(self.model, graph, self.P().X, w2.lower)
+                out.update(W2_lower=float(w2.lower), M_lower=low["M"], W_lower=low["W"])
+            return out
+
+        return self.memo(("constants", graph.key), compute)
