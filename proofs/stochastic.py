@@ -118,21 +118,30 @@ def _failed(graph, rho, delta, verdict, reason, extra):
     return [Case(graph.name, rho, delta, None, None, verdict, extra={**extra, "reason": reason})]
 
 
-def _stable_loop(ws, protocol, graph, rho, spec):
-    """(delta, loop, h2) of a case; raises NotApplicableError when it has no stationary sync
-    error (no admissible Q_rho at an explicit delta, or a certified unstable loop)."""
+def _stationary(ws, protocol, graph, rho, spec):
+    """delta of a case (None for Protocol 1); raises NotApplicableError when it has no
+    stationary sync error (no admissible Q_rho at an explicit delta, or a certified unstable
+    loop). Structured beyond the dense cap: no dense matrix is built."""
     delta = None
     if protocol == "partial":
         delta, _ = ws.delta_for(rho, spec)
         ws.Q(rho, delta)
-    if graph.N > NETWORK_SIZE_MAX_N:
-        raise UntrustworthyError(f"N = {graph.N} > {NETWORK_SIZE_MAX_N}: beyond the network-"
-                                 "size cap of the dense simulation")
     cert = ws.certificate(protocol, graph, rho, delta)
     if cert.status == "unstable":
         raise NotApplicableError(
             f"the sync-error loop is certified unstable ({cert.unstable_count} mode(s)): no "
             "stationary synchronization error, the RMS norm is unbounded")
+    return delta
+
+
+def _stable_loop(ws, protocol, graph, rho, spec):
+    """(delta, loop, h2) of a case to simulate (see _stationary); the simulation is dense."""
+    if graph.N > NETWORK_SIZE_MAX_N:
+        if protocol == "partial":   # no admissible Q_rho is said first, as below the cap
+            ws.Q(rho, ws.delta_for(rho, spec)[0])
+        raise UntrustworthyError(f"N = {graph.N} > {NETWORK_SIZE_MAX_N}: beyond the network-"
+                                 "size cap of the dense simulation")
+    delta = _stationary(ws, protocol, graph, rho, spec)
     return delta, ws.loop(protocol, graph, rho, delta), ws.h2(protocol, graph, rho, delta)
 
 
@@ -293,9 +302,11 @@ def decrease_specs(ws):
 
 def _norms_at(ws, graph, rho, spec):
     """{"x-bar": (value, lo, hi), "pair": (value, lo, hi, (i, j))} and delta, Protocol 2."""
-    delta, loop, h2 = _stable_loop(ws, "partial", graph, rho, spec)
-    (_, _, xbar), (name, _, pair) = _outputs(h2, loop)
-    return delta, {"x-bar (stacked)": xbar, "largest pair": pair + (name,)}
+    delta = _stationary(ws, "partial", graph, rho, spec)
+    h2 = ws.h2("partial", graph, rho, delta)   # structured beyond the dense cap
+    (i, j), value, lo, hi, _, _ = pairwise_max(h2, graph.N, ws.model.n)
+    return delta, {"x-bar (stacked)": (h2.value, h2.lower, h2.upper),
+                   "largest pair": (value, lo, hi, f"pair ({i}, {j})")}
 
 
 def _decrease_case(graph, small, large, output, scale=1.0):

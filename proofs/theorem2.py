@@ -253,21 +253,18 @@ def observer_hinf(ws, rho, delta):
 def loop_h2(ws, graph, rho, delta):
     """||T_{w x-bar}||_H2 of Protocol 2 (ws.h2: the Gramian of the sync-error realization in
     the proof's block-triangular coordinates, protocols.ClosedLoop.proof, with its rigorous
-    error bound), for N <= NETWORK_SIZE_MAX_N.
+    error bound) up to NETWORK_SIZE_MAX_N, the structured Kronecker route with its error
+    bounds beyond it (no dense matrix).
 
     Raises
     ------
     UntrustworthyError
-        float64 fails (the reason says so), or N is beyond the cap.
+        float64 fails (the reason says so).
     NotApplicableError
         No admissible Q_rho at this delta.
     """
     def compute():
-        if graph.N > NETWORK_SIZE_MAX_N:
-            raise UntrustworthyError(
-                f"N = {graph.N} > {NETWORK_SIZE_MAX_N}: the 3n(N-1)-state loop is beyond the "
-                "network-size cap of dense checks")
-        try:
+        try:   # dense up to NETWORK_SIZE_MAX_N, the structured route beyond it
             return ws.h2("partial", graph, rho, delta)
         except NotApplicableError:
             raise
@@ -299,6 +296,9 @@ def original_h2(ws, graph, rho, delta):
     """H2 of T_{w x-bar} in the original coordinates where their certificate decides, else
     the reason it is not trustworthy (a dict either way)."""
     def compute():
+        if ws.structured(graph):   # a dense cross-check: not built beyond the cap
+            return {"trustworthy": False, "reason": f"not computed for N = {graph.N} > "
+                    f"{NETWORK_SIZE_MAX_N}: the original coordinates are dense"}
         cert = original_certificate(ws, graph, rho, delta)
         red = ws.loop("partial", graph, rho, delta).sync_error
         try:
