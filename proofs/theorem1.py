@@ -135,7 +135,8 @@ def thm1_sync(ws):
     return certify_result(res, cases, argument_from(ws, SYNC_ARGUMENT, (
         "every rho >= 1 and every graph with a spanning tree: the sync-error matrix is block "
         "triangular in (x-bar, e) with blocks I kron (A - rho BB'P) and I kron A - rho L-bar "
-        "kron I, Hurwitz for all such rho by thm1.hurwitz_A_rhoBBP and thm1.hurwitz_T2")))
+        "kron I, Hurwitz for all such rho by thm1.hurwitz_A_rhoBBP and thm1.hurwitz_T2"),
+        covers_cases=True))
 
 
 #: What the argument for every rho >= 1 rests on (thm1.sync).

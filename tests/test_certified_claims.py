@@ -103,15 +103,32 @@ def test_a_model_whose_riccati_count_is_undecided_is_not_certified():
     assert case.extra["proof"]["proved"] is False
 
 
-def test_a_graph_beyond_the_dense_cap_is_not_certified_per_case():
-    # the structured route (N > 30) has float certificates only: thm1.sync stays numerical
+def test_a_graph_beyond_the_dense_cap_is_certified_by_the_argument_only():
+    # the structured route (N > 30) has float certificates only: no case of thm1.sync is
+    # proved on its own, but its block-triangular argument covers every instance, the cases
+    # among them; without that argument (a use not proved) it stays numerical
+    import copy
+
+    from proofs.cases import certify_result
+    from verify.claims import STATEMENT
     from verify.systems.model import builtin_model
 
     ws = Workspace(Selection(builtin_model("paper"), [builtin_graph("star:40")],
                              default_cases([4.0], 0.0004)))
     res = _run(ws, ("thm1.sync",))["thm1.sync"]
-    assert res.verdict is Verdict.HOLDS and res.rigor is Rigor.NUMERICAL
-    assert "structured" in res.details["certification"]["first_not_proved"]["reason"]
+    cert = res.details["certification"]
+    assert res.verdict is Verdict.HOLDS and res.rigor is Rigor.CERTIFIED
+    assert res.proof_scope == STATEMENT and "not proved on their own" in res.coverage
+    assert cert["proved_cases"] == 0 and "structured" in cert["first_not_proved"]["reason"]
+    assert cert["argument"]["covers_cases"]
+    # negative control: the same cases with the argument not proved
+    bare = copy.deepcopy(res)
+    bare.rigor, bare.proof_scope = Rigor.NUMERICAL, None
+    certify_result(bare, [c for c in bare.cases], dict(cert["argument"], proved=False))
+    assert bare.rigor is Rigor.NUMERICAL
+    # and an argument that does not cover the cases does not replace them
+    certify_result(bare, [c for c in bare.cases], dict(cert["argument"], covers_cases=False))
+    assert bare.rigor is Rigor.NUMERICAL
 
 
 def test_switching_the_proofs_off_keeps_the_verdicts(monkeypatch, paper_results):
