@@ -169,3 +169,30 @@ def test_mpmath_solution_matches_float64_and_certifies(paper):
 def test_delta_max_mp_agrees_with_float64(paper):
     assert riccati_mp.delta_max_mp(paper, 4.0, rel_precision=1e-5) == pytest.approx(
         riccati.delta_max(paper, 4.0), rel=1e-4)
+
+
+def test_the_flint_eigenproblem_gives_mpmaths_stable_subspace(paper, monkeypatch):
+    """riccati_mp._eig (flint's acb_mat.eig, in C) against mpmath's own eig: the same
+    stabilizing solution to the working precision; and the fallback to mpmath where flint
+    fails is taken (the same solution again)."""
+    import flint
+    import mpmath as mp
+
+    with mp.workdps(60):
+        a, G, q = riccati_mp._data(paper, 10.0, 0.0004)
+        fast = riccati_mp._stable_subspace(a, G, q)
+        monkeypatch.setattr(riccati_mp, "_eig", lambda H: mp.eig(H))
+        slow = riccati_mp._stable_subspace(a, G, q)
+        assert mp.mnorm(fast - slow, 1) / mp.mnorm(slow, 1) < mp.mpf(10) ** -40
+        monkeypatch.undo()
+
+        class Refusing:
+            def __init__(self, entries):
+                pass
+
+            def eig(self, **kw):
+                raise ValueError("failed to converge")
+
+        monkeypatch.setattr(flint, "acb_mat", Refusing)
+        fallback = riccati_mp._stable_subspace(a, G, q)
+        assert mp.mnorm(fallback - slow, 1) / mp.mnorm(slow, 1) < mp.mpf(10) ** -40

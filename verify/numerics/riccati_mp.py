@@ -75,10 +75,39 @@ def _hamiltonian(a, G, q):
     return H
 
 
+def _eig(H):
+    """Eigenvalues and right eigenvectors of H at the working precision: python-flint's
+    acb_mat.eig (in C; the midpoints of its enclosures), mpmath's eig where flint cannot
+    isolate them (clustered eigenvalues). Newton steps follow, so only the subspace matters."""
+    from flint import acb_mat, ctx
+
+    k = H.rows
+    bits = int(mp.mp.prec) + 16
+    old = ctx.prec
+    try:
+        ctx.prec = bits
+        M = acb_mat([[mp.nstr(H[i, j], mp.mp.dps + 5, strip_zeros=False) for j in range(k)]
+                     for i in range(k)])
+        ev, V = M.eig(right=True)
+        out_ev = [mp.mpc(mp.mpf(e.real.mid().str(mp.mp.dps + 5, radius=False)),
+                         mp.mpf(e.imag.mid().str(mp.mp.dps + 5, radius=False))) for e in ev]
+        out_V = mp.matrix(k, k)
+        for i in range(k):
+            for j in range(k):
+                z = V[i, j]
+                out_V[i, j] = mp.mpc(mp.mpf(z.real.mid().str(mp.mp.dps + 5, radius=False)),
+                                     mp.mpf(z.imag.mid().str(mp.mp.dps + 5, radius=False)))
+        return out_ev, out_V
+    except (ValueError, ZeroDivisionError):
+        return mp.eig(H)
+    finally:
+        ctx.prec = old
+
+
 def _stable_subspace(a, G, q):
     n = a.rows
     H = _hamiltonian(a, G, q)
-    ev, V = mp.eig(H)
+    ev, V = _eig(H)
     tiny = mp.mpf(10) ** (-(mp.mp.dps // 2)) * mp.mnorm(H, 1)
     if any(abs(mp.re(e)) <= tiny for e in ev):
         raise NotApplicableError("the Hamiltonian has eigenvalues on the imaginary axis "
