@@ -99,3 +99,74 @@ def test_a_bound_known_up_to_a_gap_holds_only_below_its_lower_end(h2, verdict):
                     lambda h, N, n: ((1, 2), h.value, h.lower, h.upper, None, None)):
         case, _ = final_bound_cases(graph, 4.0, H2, 3, 2.0, 10.0, "M", 8.0, rhs_low=1.0)
     assert case.verdict is verdict and case.extra["bound_range"] == [1.0, 2.0]
+
+
+def test_the_real_form_of_a_mode_has_the_modes_eigenvalues():
+    from flint import acb
+
+    d = acb(2.0, 0.75)
+    fam = modal.mode_family(A_PAPER, d)
+    for eps in (0.0, 0.5, 1.0):
+        # characteristic polynomials (the eigenvalues of a Jordan block scatter in float)
+        mode = eps * A_PAPER - complex(2.0, 0.75) * np.eye(3)
+        expected = np.polymul(np.poly(mode), np.poly(mode.conj()))
+        assert np.allclose(np.poly(fam.float(eps)), expected.real, atol=1e-10)
+
+
+def test_kappa_is_the_condition_number_of_the_unit_eigenvectors():
+    L = np.asarray(builtin_graph("random:20:1").reduced_laplacian(), float)
+    with certify.working_precision():
+        kappa, f, d = modal.modal_split(L)
+    _, V = np.linalg.eig(L)
+    cond = np.linalg.cond(V / np.linalg.norm(V, axis=0))
+    assert cond * (1 - 1e-9) <= kappa <= cond * 20 ** (1 / 32)
+    assert sorted(round(float(x.real.mid()), 8) for x in d) == sorted(
+        round(float(x), 8) for x in np.linalg.eigvals(L).real)
+
+
+@pytest.mark.parametrize("f", [0.05, 0.5])
+def test_the_neumann_factor_enters_the_upper_end(monkeypatch, f, random20):
+    graph, base, _ = random20
+    L = np.asarray(graph.reduced_laplacian(), float)
+    with certify.working_precision():
+        kappa, _, d = modal.modal_split(L)
+    monkeypatch.setattr(modal, "modal_split", lambda L: (kappa, f, d))
+    m = modal.certify_W2_modal(A_PAPER, graph)
+    w = base.at["mode_sup_upper"]
+    assert m.proved and m.at["mode_sup_upper"] == w
+    assert m.upper >= kappa * w / (1 - w * f) and m.upper == pytest.approx(
+        kappa * w / (1 - w * f), rel=1e-14)
+
+
+def test_the_mode_sup_is_the_largest_of_the_modes(random20):
+    graph, m, _ = random20
+    L = np.asarray(graph.reduced_laplacian(), float)
+    with certify.working_precision():
+        _, _, d = modal.modal_split(L)
+        sups = [certify_w2.certify_family(modal.mode_family(A_PAPER, b)).upper
+                for b in modal._merged(d)]
+    assert m.at["mode_sup_upper"] == max(sups) and m.at["modes"] == len(sups)
+
+
+@pytest.mark.parametrize("wf", [1.0, 1.5])
+def test_the_neumann_condition_fails_at_and_above_one(monkeypatch, wf, random20):
+    graph, base, _ = random20
+    w = base.at["mode_sup_upper"]
+    kappa, _, d = base.at["kappa"], None, None
+    L = np.asarray(graph.reduced_laplacian(), float)
+    with certify.working_precision():
+        _, _, d = modal.modal_split(L)
+    monkeypatch.setattr(modal, "modal_split", lambda L: (kappa, wf / w, d))
+    m = modal.certify_W2_modal(A_PAPER, graph)
+    assert m.proved is False and m.upper == np.inf and "Neumann" in m.reason
+    assert m.lower == base.lower and m.at["kappa"] == kappa
+
+
+def test_a_singular_eigenvector_matrix_is_refused(monkeypatch):
+    def singular(L):
+        raise ZeroDivisionError("singular matrix")
+
+    monkeypatch.setattr(modal, "modal_split", singular)
+    m = modal.certify_W2_modal(A_PAPER, builtin_graph("random:20:1"))
+    assert m.proved is False and m.upper == np.inf and m.lower == 0.0
+    assert "not invertible" in m.reason

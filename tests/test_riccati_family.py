@@ -126,3 +126,24 @@ def test_the_observer_step_rejects_a_positive_definite_matrix_that_does_not_stab
     assert certify.positive_definite(X).holds
     assert not family.observer_stable(X).proved
     assert family.observer_stable(arb_mat([[1.0, 0.5], [0.5, 1.0]])).proved
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_the_family_data_are_exactly_the_box_of_delta(n):
+    """G's members are C'C - diag(Delta) for Delta in [0, eta]^n and no other: the corners
+    and the center inside, a Delta just outside (either side) not; a = A', q = e_n e_n'."""
+    from flint import arb
+
+    eta = 1e-3
+    a, G, q = family._family_data(n, eta)
+    assert np.array_equal(certify.mid_rad(a)[0], np.eye(n, k=1).T)
+    assert np.array_equal(certify.mid_rad(q)[0], np.eye(n)[:, -1:] @ np.eye(n)[-1:, :])
+    cc = np.eye(n)[:, :1] @ np.eye(n)[:1, :]
+    for i in range(n):
+        for j in range(n):
+            if i != j:
+                assert G[i, j] == 0
+        for delta in (0.0, eta / 2, eta):
+            assert G[i, i].contains(arb(cc[i, i] - delta))
+        for delta in (-eta / 10, 1.1 * eta):
+            assert not G[i, i].contains(arb(cc[i, i] - delta))

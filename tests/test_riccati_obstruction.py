@@ -142,3 +142,30 @@ def test_a_float_yes_against_the_argument_is_not_a_proof(monkeypatch):
     result = claims.REGISTRY["nec.min_phase_left_invertible"].check(
         workspace(load_model(DATA / "paper.toml")))
     assert result.verdict is Verdict.INCONCLUSIVE
+
+
+def chain(n, c):
+    """The n-chain with E = e_n and output c: transfer (c_1 + c_2 s + ... + c_n s^(n-1)) / s^n."""
+    return np.eye(n, k=1), np.eye(n)[:, -1:], np.array([c], float)
+
+
+@pytest.mark.parametrize("c, zero, bound", [
+    ([-0.5, 1.0], "1/2", Fraction(1, 20)),          # a non-integer zero: x = (4, 2), u = 1
+    ([0.0, 1.0], "0", Fraction(0)),                 # on the axis: x = (1, 0), u = 0
+    ([2.0, -3.0, 1.0], "1", Fraction(1, 3)),        # zeros 1 and 2: the smaller bound (1/3
+                                                    # against 64/21 at 2) is the one kept
+    ([2.0, -2.0, 0.0, -1.0, 1.0], "1", Fraction(1, 5))])  # (s - 1)(s^3 - 2): past a cubic
+def test_the_obstruction_by_hand(c, zero, bound):
+    found = riccati_zero_obstruction(*chain(len(c), c))
+    assert found.zero == zero and found.rho_squared_bound == bound
+
+
+def test_the_exact_size_limit_is_where_the_zero_polynomial_stops():
+    from verify.numerics.conditions_exact import EXACT_MAX_ORDER
+
+    at = EXACT_MAX_ORDER - 1                       # n + w = EXACT_MAX_ORDER: computed
+    c = [0.0] * at
+    c[0], c[1] = -1.0, 1.0                         # zero at 1
+    assert riccati_zero_obstruction(*chain(at, c)) is not None
+    c = c + [0.0]                                  # n + w = EXACT_MAX_ORDER + 1: not computed
+    assert riccati_zero_obstruction(*chain(at + 1, c)) is None
