@@ -28,6 +28,7 @@ from proofs.corrected import corrected_argument
 from proofs.riccati import existence_for_every_rho
 from proofs.theorem1_h2 import STRUCTURAL_ARGUMENT, h2_series, limit_coefficients, loop_h2
 from verify.certify import certify_lower
+from verify.core.outward import fmt_outward
 from verify import claims
 from verify.claims import tail
 from verify.claims import Case, Rigor, Verdict
@@ -56,7 +57,7 @@ def _decided(argument, limit, lower):
     if K is not None and math.isfinite(K):
         word = "proved" if argument["proved"] else "in floating point"
         return Verdict.HOLDS, bool(argument["proved"]), (
-            f"H2 <= K / sqrt(rho) with K = {K:.6g} for every rho >= 1 ({word}: "
+            f"H2 <= K / sqrt(rho) with K = {fmt_outward(K, True)} for every rho >= 1 ({word}: "
             f"{argument['reason']}); so for every gamma > 0 each rho > (K / gamma)^2 gives "
             "H2 < gamma")
     if limit is not None and math.isfinite(limit) and limit > 0:
@@ -183,7 +184,7 @@ def _result(ws, cid, cases, protocol, argument):
         res.tolerance["theorem2"] = TOLERANCES
     if res.verdict is Verdict.HOLDS and len(cases) > 1:
         res.reason = "the H2 norm tends to 0 on every graph: " + "; ".join(
-            f"{c.graph}: H2 <= {c.extra['corrected_argument']['K']:.6g} / sqrt(rho)"
+            f"{c.graph}: H2 <= {fmt_outward(c.extra['corrected_argument']['K'], True)} / sqrt(rho)"
             if (c.extra.get("corrected_argument") or {}).get("K") else
             f"{c.graph}: {c.extra['reason'][:80]}" for c in cases
             if c.verdict is Verdict.HOLDS)

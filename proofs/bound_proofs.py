@@ -18,6 +18,7 @@ import numpy as np
 from proofs.cases import mark_proof
 from verify import certify
 from verify.certify import certify_loops, certify_norms
+from verify.core.outward import fmt_enclosure
 from verify.claims import workspace
 from verify.claims import Rigor, Verdict
 from verify.core.errors import VerifyError
@@ -67,7 +68,7 @@ def _encloses(enc, value):
 
 
 def _fmt(enc):
-    return f"[{enc[0]:.8g}, {enc[1]:.8g}]"
+    return fmt_enclosure(enc[0], enc[1], 8)
 
 
 def certify_bound_result(res, cases, argument=None):

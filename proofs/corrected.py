@@ -39,6 +39,7 @@ from proofs.cases import (SEARCH_RHO, final_bound_cases, grid, hypotheses, not_a
 from proofs.theorem1 import theta_at_one
 from verify import claims
 from verify.claims import STATEMENT, Case, Rigor, Verdict
+from verify.core.outward import fmt_enclosure
 from verify.core.errors import VerifyError
 
 __all__ = ["corrected_argument", "corrected_result", "CONSTANT_KEY", "ARGUMENT"]
@@ -127,7 +128,7 @@ def _argument(ws, graph, protocol):
     proved = not missing
     K = enclosure[1] if proved else K_float
     name = "M_c" if protocol == "full" else "W_c"
-    reason = (f"{ARGUMENT[protocol]}; {name} in [{enclosure[0]:.8g}, {enclosure[1]:.8g}] "
+    reason = (f"{ARGUMENT[protocol]}; {name} in {fmt_enclosure(enclosure[0], enclosure[1], 8)} "
               "(proved)" if proved else
               f"{ARGUMENT[protocol]}; {name} = {K_float:.8g} in floating point (W2's sampled "
               f"upper value; not proved: {'; '.join(missing)})")

@@ -216,7 +216,8 @@ def nec_min_phase(ws):
                                         f"({_high(precisions[rho])} by mpmath), "
                                         f"{answers.count('unknown')} unknown, "
                                         f"{answers.count('yes')} yes; control (zero at -1) "
-                                        f"{ctrl.count('yes')} yes"}))
+                                        f"{ctrl.count('yes')} yes"
+                                        + _partial_cover(obstruction, proved, rho, answers)}))
     grid = "as a cross-check, " if proved else ""
     argument = (f"for every rho >= 1 and every delta > 0 by the argument: "
                 f"{obstruction.text()}; " if proved else
@@ -263,6 +264,20 @@ def _obstruction(witness, cond):
     it, and then nothing is proved."""
     obstruction = riccati_zero_obstruction(witness.A, witness.E, witness.C)
     return obstruction, bool(obstruction and cond.holds is not True and obstruction.covers(1.0))
+
+
+def _partial_cover(obstruction, proved, rho, answers):
+    """What the exact obstruction says at a rho it does not cover (a zero far in the right
+    half plane excludes Protocol 2 only for large rho)."""
+    if proved or obstruction is None:
+        return ""
+    if obstruction.covers(rho):
+        return f"; the exact obstruction excludes every delta at this rho ({obstruction.text()})"
+    found = " (Q_rho > 0 found here)" if "yes" in answers else ""
+    return (f"; the exact obstruction excludes every delta only for rho > "
+            f"{obstruction.rho_bound:.6g}, not at rho = {rho:g}{found}: for this agent the "
+            "statement's 'rho >= 1' is too strong, Protocol 2 is excluded for large rho only "
+            "(which is what H2 almost synchronization needs)")
 
 
 def _not_proved_text(obstruction):

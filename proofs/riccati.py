@@ -553,7 +553,10 @@ def are_Q(ws):
     # "for every rho >= 1 there is delta": the cases are proved; for other rho the existence
     # is proved for an integrator chain (details.existence) or cited, and the uniqueness is
     # not reached: the claim as stated stays proved on its cases only
-    return certify_result(result, cases)
+    return certify_result(result, cases, {"proved": False, "reason": (
+        "beyond the cases: the existence of Q_rho > 0 for every rho >= 1 is "
+        + ("proved (details.existence)" if family.proved else "cited")
+        + "; its uniqueness among the positive definite solutions is not reached")})
 
 
 def existence_for_every_rho(result):

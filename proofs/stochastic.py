@@ -411,6 +411,9 @@ def example_h2_decreases_in_rho(ws):
     res.tolerance = {**res.tolerance, "stochastic": TOLERANCES}
     paper = ([s[0] for s in specs] == list(workspace.PAPER_RHO)
              and all(s[1] == workspace.PAPER_DELTA for s in specs))
+    if not paper:
+        res.coverage += ("; not the statement's cases (rho = 4, 6, 10 at delta = 0.0004): "
+                         "the selection's, so the example itself is not evaluated")
     # the statement is about the example's cases alone: proving each of them proves it
     argument = ({"proved": True, "reason": "the statement is about the example's cases "
                  "(rho = 4, 6, 10 at delta = 0.0004): each consecutive pair is proved"}

@@ -24,6 +24,7 @@ from proofs.cases import certify_result, mark_proof
 from proofs.theorem1 import graph_free_argument
 from verify.claims import asymptotics, tail, workspace
 from verify import claims
+from verify.core.outward import fmt_enclosure
 from verify.numerics import norms
 from verify.claims import Case, Rigor, Verdict
 from verify.core.errors import VerifyError
@@ -222,10 +223,10 @@ def w2_case(ws, graph):
     cw = ws.W2_certified(graph)
     case.extra["certified_W2"] = cw.summary()
     if cw.proved and verdict is Verdict.HOLDS:
-        mark_proof(case, True, f"W2 in [{cw.lower:.8g}, {cw.upper:.8g}] proved for every "
+        mark_proof(case, True, f"W2 in {fmt_enclosure(cw.lower, cw.upper, 8)} proved for every "
                                f"rho >= 1 (gap {cw.gap:.2%}, {len(cw.pieces)} eps pieces): "
                                + cw.reason, [cw.lower, cw.upper], [np.inf, np.inf])
-        case.extra["reason"] = (f"W2 in [{cw.lower:.6g}, {cw.upper:.6g}] (proved for every "
+        case.extra["reason"] = (f"W2 in {fmt_enclosure(cw.lower, cw.upper)} (proved for every "
                                 f"rho >= 1; the sampled sup {w.upper:.6g} at epsilon = "
                                 f"{w.epsilon:.3g})")
     else:
@@ -256,7 +257,7 @@ def thm1_W2(ws):
         coverage=f"{len(values)} graph(s), eps in [0, 1] ({EPSILON_GRID_LABEL}): every "
                  "rho >= 1, rho -> infinity included as eps = 0",
         holds_reason="finite on every graph: " + "; ".join(
-            f"{c.graph}: W2 in [{c.lhs_enclosure[0]:.6g}, {c.lhs_enclosure[1]:.6g}]"
+            f"{c.graph}: W2 in {fmt_enclosure(*c.lhs_enclosure)}"
             for c in cases if c.lhs_enclosure),
         details={"W2": values})
     res.margin, res.margin_kind = None, "relative"

@@ -15,6 +15,8 @@ nothing is half-written and nothing of an older run is mixed in.
 import math
 from dataclasses import dataclass, field
 
+from verify.core.outward import fmt_outward
+
 
 __all__ = ["ReportContent", "SECTIONS", "markdown", "REPORT_FILES", "MARKER"]
 
@@ -115,20 +117,6 @@ def fmt_number(x, digits=4):
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return f"{x:.{digits}g}"
-
-
-def fmt_outward(x, up, digits=6):
-    """x rounded outward to ``digits`` significant digits (up for an upper bound, down for a
-    lower one), exactly (decimal): a printed proved constant is never below the proved one."""
-    from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
-
-    x = float(x)
-    if not math.isfinite(x) or x == 0:
-        return fmt_number(x)
-    d = Decimal(x)
-    step = Decimal(1).scaleb(d.adjusted() - digits + 1)
-    q = d.quantize(step, rounding=ROUND_CEILING if up else ROUND_FLOOR).normalize()
-    return format(q, "g")
 
 
 def fmt_margin(claim):

@@ -238,7 +238,8 @@ def latex_table(content, reason_width="6.5cm"):
     lines = [f"% verdict table written by verify {p.get('verify', '')} "
              f"(git {p.get('git') or 'n/a'}, started {p.get('started', '')})",
              f"% command: {' '.join(p.get('command', []))}",
-             "% \\input{claims.tex} inside a table environment, e.g.",
+             "% the verdict table, then the corrected theorems (after the line '% the corrected",
+             "% theorems'); to put the table in a float, split the file there and use e.g.",
              "% \\begin{table}\\centering\\input{claims.tex}\\caption{...}\\end{table}",
              "{\\small",
              f"\\begin{{tabular}}{{p{{3.2cm}}p{{3.2cm}}llrp{{{reason_width}}}}}",
@@ -269,6 +270,11 @@ _TEX_STATEMENTS = {
 }
 
 
+def _tex_rho(text):
+    """The escaped 'rho >= 1' of a scope as math."""
+    return text.replace("rho \\textgreater{}= 1", "$\\rho \\ge 1$")
+
+
 def latex_corrected_theorems(content):
     """The corrected theorems this run proved, as LaTeX paragraphs after the table (standard
     LaTeX; in a table float or in the text), each with the interval of rho proved and its
@@ -284,6 +290,6 @@ def latex_corrected_theorems(content):
         label = "(corrected)" if t["proved"] else "(corrected; not proved here)"
         lines += [f"\\par\\medskip\\noindent\\textbf{{{t['title']} {label}.}} "
                   f"{tex_escape(t['protocol'])}: {_TEX_STATEMENTS[t['id']]}. "
-                  f"\\emph{{{tex_escape(t['scope'])}.}}"
+                  f"\\emph{{{_tex_rho(tex_escape(t['scope']))}.}}"
                   + (f" Constants: {consts}." if consts else ""), ""]
     return lines
