@@ -126,6 +126,11 @@ def test_an_obstruction_short_of_rho_one_leaves_the_claim_to_the_grid():
     assert "yes" in answers[1.0]
     assert all("yes" not in answers[rho] for rho in answers if rho > 1.79)
     assert result.verdict is Verdict.INCONCLUSIVE
+    # and the reason says where the obstruction stops covering, case by case
+    by_rho = {case.rho: case.extra["reason"] for case in result.cases}
+    assert "only for rho > 1.78885, not at rho = 1 (Q_rho > 0 found here)" in by_rho[1.0]
+    assert all("excludes every delta at this rho" in by_rho[rho] for rho in by_rho if rho > 1.79)
+    assert "only for rho > 1.78885" in result.reason
 
 
 def test_a_float_yes_against_the_argument_is_not_a_proof(monkeypatch):
