@@ -155,7 +155,9 @@ def working_dps(delta, dps=DEFAULT_DPS):
     return dps + max(0, int(np.ceil(DPS_PER_DECADE * np.log10(1e-6 / delta))))
 
 
-def _solve(model, rho, delta, dps):
+def _solve(model, rho, delta, dps, forward_error=True):
+    """(X, lambda_min, lambda_max, relative residual, decay bound, forward error or None);
+    ``forward_error`` False skips the error's Lyapunov solve (admissibility needs none)."""
     dps = working_dps(delta, dps)
     with mp.workdps(dps):
         a, G, q = _data(model, rho, delta)
@@ -174,7 +176,7 @@ def _solve(model, rho, delta, dps):
         if margin <= 0:
             raise SolverError(f"arespecial3 (mpmath, {dps} digits): residual too large to "
                               "certify A - delta^-2 Q C'C Hurwitz")
-        error = _forward_error(a, G, X, res)
+        error = _forward_error(a, G, X, res) if forward_error else None
         return X, lam_min, lam_max, res / scale, margin / (2 * lam_max), error
 
 
@@ -193,7 +195,7 @@ def solve_Q_mp(model, rho, delta, dps=DEFAULT_DPS):
         The two precisions disagree, or the residual is too large.
     """
     X1, lmin, lmax, rel, decay, error = _solve(model, rho, delta, dps)
-    X2 = _solve(model, rho, delta, dps + CHECK_DPS_EXTRA)[0]
+    X2 = _solve(model, rho, delta, dps + CHECK_DPS_EXTRA, forward_error=False)[0]
     dps = working_dps(delta, dps)
     with mp.workdps(dps + CHECK_DPS_EXTRA):
         diff = mp.mnorm(X1 - X2, 1) / mp.mnorm(X2, 1)
@@ -209,7 +211,7 @@ def solve_Q_mp(model, rho, delta, dps=DEFAULT_DPS):
 def admissibility_mp(model, rho, delta, dps=DEFAULT_DPS):
     """"yes", "no" or "unknown" for Q_rho > 0 at ``dps`` digits."""
     try:
-        _solve(model, rho, delta, dps)
+        _solve(model, rho, delta, dps, forward_error=False)
     except NotApplicableError:
         return "no"
     except SolverError:
