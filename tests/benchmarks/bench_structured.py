@@ -7,7 +7,8 @@ Run by hand (not by the test command):
 
 Each measurement runs in a fresh subprocess, so that its peak memory (ru_maxrss) is its own.
 Printed: one line per case with the seconds, peak RSS, the H2 value and its relative error
-bound, and the verdict against the target; then the dense baselines measured in the same run
+bound, the verdict against the target and the ratio to one real Schur form of the N x N
+L-bar (scipy, one BLAS thread, measured in the same run: the route's unavoidable first step); then the dense baselines measured in the same run
 and the ratio; then the cost growth with N (log-log slope between successive N).
 """
 
@@ -58,6 +59,9 @@ def _one(graph, protocol, rho, delta, route):
             red = ws.loop(protocol, g, rho, delta).proof
             h = norms.h2_norm(red.A, red.B, red.C, max_relative_error=1.0)
             out.update(value=h.value, relative_error=h.relative_error)
+        elif route == "schur":       # the route's floor: one real Schur form of an N x N matrix
+            sla.schur(np.asarray(g.reduced_laplacian(), float), output="real")
+            out.update(value=float("nan"), relative_error=None)
         else:                        # one plain scipy Lyapunov solve, as in the issue
             red = ws.loop(protocol, g, rho, delta).proof
             W = sla.solve_continuous_lyapunov(red.A, -red.B @ red.B.T)
@@ -106,10 +110,17 @@ def main(argv=None):
     results = {}
     print(f"machine: {os.cpu_count()} cores; python {sys.version.split()[0]}")
     if not (args.quick or args.skip_targets):
+        floors = {}
         for name, graph, protocol, rho, delta, secs, gb in TARGETS:
             r = measure(graph, protocol, rho, delta, "structured")
             results[name] = r
-            print(_line(name, r, secs, gb), flush=True)
+            if graph not in floors:   # issue 20: each target as a ratio to the Schur form
+                floors[graph] = measure(graph, protocol, rho, delta, "schur")
+            floor = floors[graph]
+            ratio = ("" if "error" in r or "error" in floor else
+                     f"  ({r['seconds'] / floor['seconds']:.1f}x one Schur form of L-bar, "
+                     f"{floor['seconds']:.2f} s, same run)")
+            print(_line(name, r, secs, gb) + ratio, flush=True)
         t0 = time.time()
         out = subprocess.run([sys.executable, "-m", "verify", "norms", "--graph",
                               "random:1000:1", "--rho", "4", "--protocol", "full", "-q"],
