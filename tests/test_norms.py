@@ -78,3 +78,33 @@ def test_marginal_system_is_refused():
 def test_unstable_system_is_refused():
     with pytest.raises(UntrustworthyError, match="not certified Hurwitz"):
         norms.h2_norm(np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]]))
+
+
+@pytest.mark.parametrize("rho", [2000.0, 5000.0])
+def test_hinf_of_a_stiff_high_gain_loop(rho):
+    """x-bar's agent in Protocol 1's cascade at large rho: A - rho BB'P has a pole at about
+    -2.4 rho and two at -0.5 +- 0.4i, and the peak sits on the slow scale. Scaled by ||A||
+    alone, the Hamiltonian's eigenvalues near the peak were within rounding of the axis and
+    the iteration gave up ("no level within 1e-03 ..."); the slow poles' scaling decides it.
+    Checked against a dense sweep and python-control (slycot's ab13dd)."""
+    from verify.numerics import riccati
+    from verify.systems.model import builtin_model
+
+    model = builtin_model("paper")
+    P = riccati.solve_P(model).X
+    K = rho * model.B @ model.B.T @ P
+    A, B, C = model.A - K, K, np.eye(3)
+    res = norms.hinf_norm(A, B, C)
+    omegas = np.concatenate([[0.0], np.logspace(-3, 4, 6000)])
+    sweep = max(np.linalg.svd(G, compute_uv=False)[0]
+                for G in norms.frequency_response(A, B, C, omegas))
+    assert res.lower <= res.upper <= res.lower * (1 + 1e-3)
+    assert sweep <= res.upper * (1 + 1e-12) and res.lower >= sweep * (1 - 1e-6)
+    assert res.upper == pytest.approx(control.norm(control.ss(A, B, C, 0), "inf"), rel=1e-3)
+
+
+def test_frequency_scales_start_with_the_norm_and_add_the_slow_poles():
+    A = np.diag([-4096.0, -0.5, -0.25])
+    scales = norms._frequency_scales(A)
+    assert scales[0] == 4096.0 and 0.25 in scales and 1.0 in scales
+    assert len(scales) == len(set(scales))

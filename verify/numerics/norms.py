@@ -238,13 +238,31 @@ def hinf_norm(A, B, C, tol=DEFAULT, max_iterations=60):
     t = cert.scaling if cert.scaling is not None else np.ones(A.shape[0])
     Ab, Bb, Cb = A / t[:, None] * t[None, :], B / t[:, None], C * t[None, :]
     c = pow2(np.sqrt(np.linalg.norm(Cb, 2) / max(np.linalg.norm(Bb, 2), 1e-300)))
-    a = pow2(np.linalg.norm(Ab, 2))
-    try:
-        h = _bruinsma_steinbuch(Ab / a, Bb * c, Cb / c, tol, max_iterations)
-    except UntrustworthyError as exc:
-        raise UntrustworthyError(f"{exc} (on the copy scaled by s = {a:g} sigma: divide its "
-                                 f"levels by {a:g} for the original system)") from None
-    return HinfResult(h.lower / a, h.upper / a, h.peak_frequency * a, h.iterations)
+    first = None
+    for a in _frequency_scales(Ab):
+        try:
+            h = _bruinsma_steinbuch(Ab / a, Bb * c, Cb / c, tol, max_iterations)
+        except UntrustworthyError as exc:
+            first = first or (f"{exc} (on the copy scaled by s = {a:g} sigma: divide its "
+                              f"levels by {a:g} for the original system)")
+            continue
+        return HinfResult(h.lower / a, h.upper / a, h.peak_frequency * a, h.iterations)
+    raise UntrustworthyError(first + "; other frequency scalings (the slow poles') failed too")
+
+
+def _frequency_scales(A):
+    """Powers of two a for the frequency scaling s = a sigma, tried in turn: ||A|| first;
+    then, for a stiff A (poles on several time scales), the scales of its slowest poles and
+    1. With a = ||A|| alone, a peak on the slow scale sits at |sigma| ~ (slow / fast) where
+    the Hamiltonian's imaginary-axis test cannot tell its eigenvalues from the axis (the
+    high-gain loop A - rho BB'P at rho >= 2000: poles -4.8e3 and -0.5 +- 0.4i)."""
+    poles = np.abs(np.linalg.eigvals(A))
+    poles = poles[poles > 0]
+    scales = [pow2(np.linalg.norm(A, 2))]
+    if poles.size:
+        scales += [pow2(poles.min()), pow2(np.sqrt(poles.min() * poles.max()))]
+    scales.append(1.0)
+    return list(dict.fromkeys(float(a) for a in scales))
 
 
 def _bruinsma_steinbuch(A, B, C, tol, max_iterations):
