@@ -170,3 +170,23 @@ def test_a_singular_eigenvector_matrix_is_refused(monkeypatch):
     m = modal.certify_W2_modal(A_PAPER, builtin_graph("random:20:1"))
     assert m.proved is False and m.upper == np.inf and m.lower == 0.0
     assert "not invertible" in m.reason
+
+
+@pytest.mark.parametrize("A, spec", [
+    (np.array([[0.0, 1e8], [-1e8, 0.0]]), "ring:5"),     # within the theorem: float64 H-inf
+                                                          # fails on some modes' estimates
+    (np.array([[1.0]]), "ring:4"),                        # A unstable: outside it
+    (np.array([[0.0, 1.0], [0.0, 0.0]]), "nospan:5:1")])  # no spanning tree: outside it
+def test_a_failing_float_estimate_never_escapes(A, spec):
+    # found by fuzzing: _lower's float H-infinity estimates raised UntrustworthyError
+    m = modal.certify_W2_modal(A, builtin_graph(spec))
+    assert isinstance(m, certify_w2.CertifiedW2)
+    assert m.proved is False or m.upper >= m.lower
+
+
+def test_repeated_eigenvalues_still_give_a_lower_end():
+    # star:5's L-bar is I: acb_mat.eig cannot isolate the fourfold eigenvalue 1; the cluster
+    # enclosure (multiple=True) still contains it, and the mode's norm is a lower bound
+    m = modal.certify_W2_modal(A_PAPER, builtin_graph("star:5"))
+    d = certify_w2.certify_W2(A_PAPER, builtin_graph("star:5"))
+    assert m.proved and 0 < m.lower <= d.upper and d.lower <= m.upper

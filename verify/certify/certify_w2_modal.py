@@ -32,6 +32,7 @@ import numpy as np
 from verify import certify
 from verify.certify.certify_norms import hinf_lower
 from verify.certify.certify_w2 import CertifiedW2, Family, certify_family
+from verify.core.errors import VerifyError
 from verify.core.tolerances import DEFAULT
 
 __all__ = ["certify_W2_modal", "mode_family", "modal_split"]
@@ -170,7 +171,7 @@ def certify_W2_modal(A, graph, tol=DEFAULT):
     if not worst * f < 1:
         return CertifiedW2(lower, np.inf, False, [], info, (
             f"the Neumann condition w ||F|| < 1 fails (w <= {worst:.4g}, ||F|| <= {f:.3g})"))
-    upper = float(np.nextafter(kappa * worst / (1 - worst * f), np.inf))
+    upper = _modal_upper(kappa, worst, f)
     info["gap_factor_bound"] = kappa / (1 - worst * f)
     return CertifiedW2(lower, upper, True, [], info, (
         f"modal bound: W2 <= kappa w / (1 - w ||F||) with kappa = ||V|| ||V^-1|| <= {kappa:.4g}, "
@@ -179,23 +180,55 @@ def certify_W2_modal(A, graph, tol=DEFAULT):
         "an eigenvalue's mode, exactly a lower bound (an eigenvector argument)"))
 
 
+def _modal_upper(kappa, w, f):
+    """kappa w / (1 - w f) rounded up (in ball arithmetic: no float rounding in between)."""
+    from flint import arb
+
+    with certify.working_precision():
+        return certify.upper_float(arb(kappa) * arb(w) / (1 - arb(w) * arb(f)))
+
+
+def _mode_estimates(fam, tol):
+    """(float sup lower value, eps, omega) over the estimate grid, the eps where float64
+    cannot compute the norm skipped; None when it can at none."""
+    from verify.certify.certify_w2 import ESTIMATE_GRID, _float_hinf
+
+    best = None
+    for eps in ESTIMATE_GRID:
+        try:
+            lo, _, omega = _float_hinf(fam, eps, tol)
+        except VerifyError:
+            continue
+        if best is None or lo > best[0]:
+            best = (lo, eps, omega)
+    return best
+
+
+def _eigenvalues(Lbar):
+    """Rigorous enclosures of L-bar's eigenvalues (repeated ones as clusters), or None."""
+    from flint import acb_mat
+
+    M = acb_mat(np.asarray(Lbar, float).tolist())
+    for kwargs in ({}, {"multiple": True}):
+        try:
+            return M.eig(**kwargs)
+        except (ValueError, ZeroDivisionError):
+            continue
+    return None
+
+
 def _lower(A, Lbar, tol):
     """The largest proved mode lower bound over L-bar's eigenvalues (rigorous enclosures from
     acb_mat.eig), tried at the three modes with the largest float sup."""
-    from flint import acb_mat
-
-    from verify.certify.certify_w2 import ESTIMATE_GRID, _float_hinf
-
-    try:
-        lams = acb_mat(np.asarray(Lbar, float).tolist()).eig()
-    except (ValueError, ZeroDivisionError):
+    lams = _eigenvalues(Lbar)
+    if lams is None:
         return 0.0, {"lower_from": "no rigorous eigenvalue enclosure"}
     scored = []
     for lam in lams:
         fam = mode_family(A, lam)
-        best = max(((_float_hinf(fam, e, tol), e) for e in ESTIMATE_GRID),
-                   key=lambda t: t[0][0])
-        scored.append((best[0][0], best[1], best[0][2], fam, lam))
+        best = _mode_estimates(fam, tol)
+        if best is not None:
+            scored.append((best[0], best[1], best[2], fam, lam))
     scored.sort(key=lambda t: -t[0])
     lower, at = 0.0, {}
     for _, eps, omega, fam, lam in scored[:3]:
