@@ -8,8 +8,9 @@ Run by hand (not by the test command):
 Each measurement runs in a fresh subprocess, so that its peak memory (ru_maxrss) is its own.
 Printed: one line per case with the seconds, peak RSS, the H2 value and its relative error
 bound, the verdict against the target and the ratio to one real Schur form of the N x N
-L-bar (scipy, one BLAS thread, measured in the same run: the route's unavoidable first step); then the dense baselines measured in the same run
-and the ratio; then the cost growth with N (log-log slope between successive N).
+L-bar (scipy, one BLAS thread, measured in the same run: the route's unavoidable first
+step); then the dense baselines measured in the same run and the ratio; then the cost growth
+with N (log-log slope between successive N).
 """
 
 import argparse
