@@ -124,7 +124,7 @@ def _golden(A, Lbar, lo, hi, tol, steps):
     return out
 
 
-def constants(model, graph, P, W2):
+def constants(model, graph, P, W2, W2_lower=None):
     """The norms the bounds are made of, M and W as the paper defines them, and the corrected
     M_c, W_c (see the module docstring).
 
@@ -135,6 +135,9 @@ def constants(model, graph, P, W2):
     P : ndarray, shape (n, n)
     W2 : float
         An upper value of W2 (the bounds grow with it).
+    W2_lower : float, optional
+        A lower value of W2, where W2 is known only in a range: then also ``W2_lower``,
+        ``M_lower``, ``W_lower`` (the paper's M and W at it; the true ones lie between).
 
     Returns
     -------
@@ -153,11 +156,21 @@ def constants(model, graph, P, W2):
     n_bx = float(np.linalg.norm(B @ X, 2))
     n_lbar = float(np.linalg.norm(Lbar, 2))
     root = n_pi * np.sqrt((N - 1) * tr_pinv)
-    return {
+
+    def paper_M(w2):
+        return n_pinv * n_pi * (n_pi * n_x**2 + w2 * n_btp * n_bx)
+
+    def paper_W(w2):
+        return n_pinv * n_pi * (n_pi * n_x**2 + w2 * n_btp * n_lbar + w2 * n_btp * n_bx)
+
+    out = {
         "norm_Pinv": n_pinv, "trace_Pinv": tr_pinv, "norm_Pi": n_pi, "norm_X": n_x,
         "norm_BtP": n_btp, "norm_BX": n_bx, "norm_Lbar": n_lbar, "W2": float(W2),
-        "M": n_pinv * n_pi * (n_pi * n_x**2 + W2 * n_btp * n_bx),
-        "W": n_pinv * n_pi * (n_pi * n_x**2 + W2 * n_btp * n_lbar + W2 * n_btp * n_bx),
+        "M": paper_M(W2), "W": paper_W(W2),
         "M_corrected": float(root * (n_x + W2 * n_btp * n_bx)),
         "W_corrected": float(root * (n_x + W2 * n_btp * (n_lbar + n_bx))),
     }
+    if W2_lower is not None:
+        out.update(W2_lower=float(W2_lower), M_lower=paper_M(W2_lower),
+                   W_lower=paper_W(W2_lower))
+    return out

@@ -509,10 +509,7 @@ class Workspace:
 
         def compute():
             w2 = self.W2(graph)
-            out = bounds.constants(self.model, graph, self.P().X, w2.upper)
-            if self.structured(graph):
-                low = bounds.constants(self.model, graph, self.P().X, w2.lower)
-                out.update(W2_lower=float(w2.lower), M_lower=low["M"], W_lower=low["W"])
-            return out
+            return bounds.constants(self.model, graph, self.P().X, w2.upper,
+                                    w2.lower if self.structured(graph) else None)
 
         return self.memo(("constants", graph.key), compute)
