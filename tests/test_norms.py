@@ -105,6 +105,6 @@ def test_hinf_of_a_stiff_high_gain_loop(rho):
 
 def test_frequency_scales_start_with_the_norm_and_add_the_slow_poles():
     A = np.diag([-4096.0, -0.5, -0.25])
-    scales = norms._frequency_scales(A)
+    scales = list(norms._frequency_scales(A))
     assert scales[0] == 4096.0 and 0.25 in scales and 1.0 in scales
     assert len(scales) == len(set(scales))

@@ -251,18 +251,20 @@ def hinf_norm(A, B, C, tol=DEFAULT, max_iterations=60):
 
 
 def _frequency_scales(A):
-    """Powers of two a for the frequency scaling s = a sigma, tried in turn: ||A|| first;
-    then, for a stiff A (poles on several time scales), the scales of its slowest poles and
-    1. With a = ||A|| alone, a peak on the slow scale sits at |sigma| ~ (slow / fast) where
-    the Hamiltonian's imaginary-axis test cannot tell its eigenvalues from the axis (the
-    high-gain loop A - rho BB'P at rho >= 2000: poles -4.8e3 and -0.5 +- 0.4i)."""
+    """Powers of two a for the frequency scaling s = a sigma, tried in turn (a generator: the
+    poles are computed only when ||A||'s scale has failed): ||A|| first; then, for a stiff A
+    (poles on several time scales), the scales of its slowest poles and 1. With a = ||A||
+    alone, a peak on the slow scale sits at |sigma| ~ (slow / fast) where the Hamiltonian's
+    imaginary-axis test cannot tell its eigenvalues from the axis (the high-gain loop
+    A - rho BB'P at rho >= 2000: poles -4.8e3 and -0.5 +- 0.4i)."""
+    first = float(pow2(np.linalg.norm(A, 2)))
+    yield first
     poles = np.abs(np.linalg.eigvals(A))
     poles = poles[poles > 0]
-    scales = [pow2(np.linalg.norm(A, 2))]
-    if poles.size:
-        scales += [pow2(poles.min()), pow2(np.sqrt(poles.min() * poles.max()))]
-    scales.append(1.0)
-    return list(dict.fromkeys(float(a) for a in scales))
+    rest = [pow2(poles.min()), pow2(np.sqrt(poles.min() * poles.max()))] if poles.size else []
+    for a in dict.fromkeys(float(a) for a in rest + [1.0]):
+        if a != first:
+            yield a
 
 
 def _bruinsma_steinbuch(A, B, C, tol, max_iterations):
