@@ -141,6 +141,12 @@ def mid_rad(Mb):
     return mid, rad
 
 
+def abs2(z):
+    """|z|^2 of a complex ball as re^2 + im^2 by products: arb's ** on a ball containing 0
+    gives nan (exp(2 log |z|))."""
+    return z.real * z.real + z.imag * z.imag
+
+
 def frobenius_upper(*parts):
     """A float >= ||R||_F (>= ||R||_2) for R = |parts[0]| + |parts[1]| + ... (entrywise, the
     sum taken exactly).

@@ -312,11 +312,6 @@ def hinf_upper(A, B, C, estimate, slacks=HINF_SLACKS):
     return None, None, reason
 
 
-def _abs2(z):
-    """|z|^2 of a complex ball, as re^2 + im^2 by products (exact for a ball containing 0)."""
-    return z.real * z.real + z.imag * z.imag
-
-
 def hinf_lower(A, B, C, omega):
     """A proved lower bound on ||G||_Hinf: |G(j omega) u| / |u| in complex ball arithmetic,
     u the top right singular vector of the float G(j omega)."""
@@ -344,9 +339,9 @@ def hinf_lower(A, B, C, omega):
         # which silently turned the bound into 0 wherever an entry of G u is exactly 0
         num, den = arb(0), arb(0)
         for i in range(y.nrows()):
-            num += _abs2(y[i, 0])
+            num += certify.abs2(y[i, 0])
         for i in range(ub.nrows()):
-            den += _abs2(ub[i, 0])
+            den += certify.abs2(ub[i, 0])
         q = num / den
         return certify.lower_float(q.sqrt()) if q > 0 else 0.0
 

@@ -84,8 +84,8 @@ def _frobenius_upper(M):
     """||M||_F (an upper bound on ||M||_2), also where the power bound's ball touches 0."""
     from flint import arb
 
-    total = sum((M[i, j].real * M[i, j].real + M[i, j].imag * M[i, j].imag
-                 for i in range(M.nrows()) for j in range(M.ncols())), arb(0))
+    total = sum((certify.abs2(M[i, j]) for i in range(M.nrows()) for j in range(M.ncols())),
+                arb(0))
     return certify.upper_float(total.sqrt())
 
 

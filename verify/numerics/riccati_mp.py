@@ -89,19 +89,22 @@ def _eig(H):
         M = acb_mat([[mp.nstr(H[i, j], mp.mp.dps + 5, strip_zeros=False) for j in range(k)]
                      for i in range(k)])
         ev, V = M.eig(right=True)
-        out_ev = [mp.mpc(mp.mpf(e.real.mid().str(mp.mp.dps + 5, radius=False)),
-                         mp.mpf(e.imag.mid().str(mp.mp.dps + 5, radius=False))) for e in ev]
         out_V = mp.matrix(k, k)
         for i in range(k):
             for j in range(k):
-                z = V[i, j]
-                out_V[i, j] = mp.mpc(mp.mpf(z.real.mid().str(mp.mp.dps + 5, radius=False)),
-                                     mp.mpf(z.imag.mid().str(mp.mp.dps + 5, radius=False)))
-        return out_ev, out_V
+                out_V[i, j] = _mp_midpoint(V[i, j])
+        return [_mp_midpoint(e) for e in ev], out_V
     except (ValueError, ZeroDivisionError):
         return mp.eig(H)
     finally:
         ctx.prec = old
+
+
+def _mp_midpoint(z):
+    """The midpoint of a complex ball as an mpmath number at the working precision."""
+    digits = mp.mp.dps + 5
+    return mp.mpc(mp.mpf(z.real.mid().str(digits, radius=False)),
+                  mp.mpf(z.imag.mid().str(digits, radius=False)))
 
 
 def _stable_subspace(a, G, q):
