@@ -118,14 +118,21 @@ def _failed(graph, rho, delta, verdict, reason, extra):
     return [Case(graph.name, rho, delta, None, None, verdict, extra={**extra, "reason": reason})]
 
 
+def _admissible_delta(ws, protocol, rho, spec):
+    """delta of a case (None for Protocol 1); raises NotApplicableError when no Q_rho > 0
+    exists at an explicit delta."""
+    if protocol != "partial":
+        return None
+    delta, _ = ws.delta_for(rho, spec)
+    ws.Q(rho, delta)
+    return delta
+
+
 def _stationary(ws, protocol, graph, rho, spec):
-    """delta of a case (None for Protocol 1); raises NotApplicableError when it has no
-    stationary sync error (no admissible Q_rho at an explicit delta, or a certified unstable
-    loop). Structured beyond the dense cap: no dense matrix is built."""
-    delta = None
-    if protocol == "partial":
-        delta, _ = ws.delta_for(rho, spec)
-        ws.Q(rho, delta)
+    """delta of a case; raises NotApplicableError when it has no stationary sync error (no
+    admissible Q_rho at an explicit delta, or a certified unstable loop). Structured beyond
+    the dense cap: no dense matrix is built."""
+    delta = _admissible_delta(ws, protocol, rho, spec)
     cert = ws.certificate(protocol, graph, rho, delta)
     if cert.status == "unstable":
         raise NotApplicableError(
@@ -137,8 +144,7 @@ def _stationary(ws, protocol, graph, rho, spec):
 def _stable_loop(ws, protocol, graph, rho, spec):
     """(delta, loop, h2) of a case to simulate (see _stationary); the simulation is dense."""
     if graph.N > NETWORK_SIZE_MAX_N:
-        if protocol == "partial":   # no admissible Q_rho is said first, as below the cap
-            ws.Q(rho, ws.delta_for(rho, spec)[0])
+        _admissible_delta(ws, protocol, rho, spec)   # no admissible Q_rho is said first
         raise UntrustworthyError(f"N = {graph.N} > {NETWORK_SIZE_MAX_N}: beyond the network-"
                                  "size cap of the dense simulation")
     delta = _stationary(ws, protocol, graph, rho, spec)

@@ -224,20 +224,30 @@ def corrected_theorems(content):
     return out
 
 
+CORRECTED_INTRO = ("The paper's bounds M / rho and W / rho fail (Findings); these corrected "
+                   "statements are what this run proves, with the constant's proved enclosure "
+                   "on each graph (rounded outward).")
+
+
+def constant_table(theorem):
+    """(header, rows) of a corrected theorem's constants, rounded outward (lower end down,
+    upper end up)."""
+    k = theorem["constant"]
+    return (("graph", f"{k} >=", f"{k} <="),
+            [(g, fmt_outward(lo, False), fmt_outward(hi, True))
+             for g, lo, hi in theorem["constants"]])
+
+
 def _md_corrected_theorems(content):
     theorems = corrected_theorems(content)
     if not theorems:
         return []
-    out = ["## Corrected theorems", "",
-           "The paper's bounds M / rho and W / rho fail (Findings); these corrected statements "
-           "are what this run proves, with the constant's proved enclosure on each graph.", ""]
+    out = ["## Corrected theorems", "", CORRECTED_INTRO, ""]
     for t in theorems:
         out += [f"**{t['title']} (corrected), {t['protocol']}**: {t['statement']} "
                 f"*{t['scope']}.*", ""]
         if t["constants"]:
-            out += [_md_table(("graph", f"{t['constant']} >=", f"{t['constant']} <="),
-                              [(g, fmt_outward(lo, False), fmt_outward(hi, True))
-                               for g, lo, hi in t["constants"]]), ""]
+            out += [_md_table(*constant_table(t)), ""]
     return out
 
 

@@ -7,9 +7,10 @@ import base64
 import html
 from pathlib import Path
 
-from verify.report.report_doc import (DESIGN_COLUMNS, MC_COLUMNS, SECTIONS, VERDICT_HEADER,
-                                      _cell, _corrected, _finding_verdict, _witness_pairs,
-                                      corrected_theorems, findings, fmt_margin, fmt_outward,
+from verify.report.report_doc import (CORRECTED_INTRO, DESIGN_COLUMNS, MC_COLUMNS, SECTIONS,
+                                      VERDICT_HEADER, _cell, _corrected, _finding_verdict,
+                                      _witness_pairs, constant_table, corrected_theorems,
+                                      findings, fmt_margin, fmt_outward,
                                       incomplete_warning, inputs_summary, monte_carlo_rows,
                                       provenance_rows, rigor_text, short, summary_line)
 
@@ -161,17 +162,12 @@ def _corrected_theorems_html(content):
     if not theorems:
         return ""
     parts = ['<h2 id="corrected-theorems">Corrected theorems</h2>',
-             "<p>The paper's bounds M / rho and W / rho fail (Findings); these corrected "
-             "statements are what this run proves, with the constant's proved enclosure on "
-             "each graph (rounded outward).</p>"]
+             f"<p>{_e(CORRECTED_INTRO)}</p>"]
     for t in theorems:
         parts.append(f"<p><b>{_e(t['title'])} (corrected), {_e(t['protocol'])}</b>: "
                      f"{_e(t['statement'])} <i>{_e(t['scope'])}.</i></p>")
         if t["constants"]:
-            k = t["constant"]
-            parts.append(_html_table(("graph", f"{k} >=", f"{k} <="),
-                                     [(g, fmt_outward(lo, False), fmt_outward(hi, True))
-                                      for g, lo, hi in t["constants"]], numeric=(1, 2)))
+            parts.append(_html_table(*constant_table(t), numeric=(1, 2)))
     return "\n".join(parts)
 
 
