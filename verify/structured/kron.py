@@ -174,8 +174,11 @@ def schur_form(kl, graph=None):
     return SchurForm(U, T, tuple(V), tuple(S), F, G, H)
 
 
-def _rhs_slice(sf, s, t, p, q, identity):
-    """Entry pair (p, q) of block (s, t) of the right-hand side (B~ B~^H or I), k x k."""
+def _rhs_slice(sf, s, t, p, q, identity, rhs=None):
+    """Entry pair (p, q) of block (s, t) of the right-hand side (B~ B~^H, I, or the given
+    Schur-coordinate blocks ``rhs``), k x k."""
+    if rhs is not None:
+        return rhs[(s, t)][p, q]
     if identity:
         return np.eye(sf.T.shape[0]) if s == t and p == q else None
     return (sf.H[s][p] @ sf.H[t][q].conj()) * sf.graph_rhs(s, t)
@@ -213,16 +216,16 @@ def _coupling_slice(sf, X, s, t, p, q, out):
                 _axpy(out, np.conj(Fh[q, qq]), block_slice(X, s, b, p, qq))
 
 
-def _known_terms(sf, X, Z, s, t, p, q, identity):
+def _known_terms(sf, X, Z, s, t, p, q, identity, rhs=None):
     """Everything of entry (p, q) of block (s, t) of the equation but the elementary operator:
     the right-hand side, the couplings to other types and the agent Schur factors'
     off-diagonal entries (the entries solved before (p, q))."""
     Ss, St = sf.S[s], sf.S[t]
     k = sf.T.shape[0]
-    rhs = _rhs_slice(sf, s, t, p, q, identity)
+    given = _rhs_slice(sf, s, t, p, q, identity, rhs)
     out = np.zeros((k, k), Z.dtype)
-    if rhs is not None:
-        out += rhs
+    if given is not None:
+        out += given
     _coupling_slice(sf, X, s, t, p, q, out)
     for pp in range(p + 1, Ss.shape[0]):
         _axpy(out, Ss[p, pp], Z[pp, q])
@@ -231,9 +234,11 @@ def _known_terms(sf, X, Z, s, t, p, q, identity):
     return out
 
 
-def _block_dtype(sf, X, s, t):
-    """Real unless a complex agent Schur form or a complex coupled block enters (s, t)."""
+def _block_dtype(sf, X, s, t, rhs=None):
+    """Real unless a complex agent Schur form, right-hand side or coupled block enters (s, t)."""
     parts = [sf.S[s], sf.S[t], sf.H[s], sf.H[t]]
+    if rhs is not None:
+        parts.append(rhs[(s, t)])
     for (a, b), Fh in sf.F.items():
         if a == s:
             parts += [Fh, X[(min(b, t), max(b, t))]]
@@ -242,11 +247,12 @@ def _block_dtype(sf, X, s, t):
     return np.result_type(*parts)
 
 
-def gramian(kl, sf, identity=False):
+def gramian(kl, sf, identity=False, rhs=None):
     """The Gramian in Schur coordinates, block by block.
 
-    Solves A~ W + W A~^H + B~ B~^H = 0 (or ... + I = 0 with ``identity``), A~ the loop in the
-    Schur coordinates of ``sf``.
+    Solves A~ W + W A~^H + B~ B~^H = 0 (or ... + I = 0 with ``identity``, or ... + R~ = 0
+    with ``rhs`` = R~, Hermitian, in the layout returned here: the correction step of
+    ``verify.structured.kron_refine``), A~ the loop in the Schur coordinates of ``sf``.
 
     Returns
     -------
@@ -261,11 +267,11 @@ def gramian(kl, sf, identity=False):
         for t in reversed(range(s, kl.types)):
             Ss, St = sf.S[s], sf.S[t]
             ns, nt = Ss.shape[0], St.shape[0]
-            dtype = _block_dtype(sf, X, s, t)
+            dtype = _block_dtype(sf, X, s, t, rhs)
             Z = np.zeros((ns, nt, k, k), dtype)
             for p in reversed(range(ns)):
                 for q in reversed(range(p if s == t else 0, nt)):
-                    R = _known_terms(sf, X, Z, s, t, p, q, identity)
+                    R = _known_terms(sf, X, Z, s, t, p, q, identity, rhs)
                     np.negative(R, out=R)
                     Z[p, q] = elementary_solve(T, Ss[p, p], kl.gamma[s], St[q, q],
                                                kl.gamma[t], R)

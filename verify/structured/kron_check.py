@@ -19,7 +19,11 @@ from verify.structured.kron import block_slice
 from verify.core.threads import wide_blas
 from verify.core.tolerances import EPS
 
-__all__ = ["GraphMatrix", "to_original", "original_residual", "block_traces"]
+__all__ = ["GraphMatrix", "ExtendedGraphMatrix", "to_original", "to_schur",
+           "original_residual", "block_traces", "EPS_EXTENDED"]
+
+#: The unit roundoff of numpy's longdouble (x87 extended: 64-bit significand on x86-64).
+EPS_EXTENDED = float(np.finfo(np.longdouble).eps)
 
 #: L-bar is multiplied as a sparse matrix below this fill.
 SPARSE_FILL = 0.1
@@ -45,11 +49,68 @@ class GraphMatrix:
         return (self.L @ Z.T).T if self.sparse else Z @ self.L.T
 
 
+class ExtendedGraphMatrix:
+    """L-bar's products in numpy longdouble (which neither BLAS nor scipy.sparse has), as
+    gathers of each row's nonzeros: O(m k^2) for m the most nonzeros in a row."""
+
+    def __init__(self, Lbar):
+        k = Lbar.shape[0]
+        m = max(1, int(np.count_nonzero(Lbar, axis=1).max()))
+        self.cols = np.zeros((k, m), int)
+        self.vals = np.zeros((k, m), np.longdouble)
+        for i in range(k):
+            c = np.flatnonzero(Lbar[i])
+            self.cols[i, :len(c)] = c
+            self.vals[i, :len(c)] = Lbar[i, c]
+        self.inner = GraphMatrix(Lbar).inner
+        self.absL = np.abs(Lbar)
+
+    def left(self, Z):
+        """L-bar Z."""
+        out = np.zeros(Z.shape, np.longdouble)
+        for j in range(self.cols.shape[1]):
+            out += self.vals[:, j, None] * Z[self.cols[:, j]]
+        return out
+
+    def right(self, Z):
+        """Z L-bar^T."""
+        out = np.zeros(Z.shape, np.longdouble)
+        for j in range(self.cols.shape[1]):
+            out += Z[:, self.cols[:, j]] * self.vals[None, :, j]
+        return out
+
+
+def to_schur(kl, sf, R):
+    """Original-coordinate blocks carried into Schur coordinates, the inverse direction of
+    ``to_original``: R~_st[p, q] = U^T (sum_{p', q'} conj(V_s[p', p]) R_st[p', q']
+    V_t[q', q]) U, with the computed factors (an approximate inverse suffices: it only
+    shapes a correction, whose effect the next residual measures).
+
+    Returns
+    -------
+    dict (s, t) -> ndarray (n_s, n_t, k, k), s <= t, complex where a V_s is
+    """
+    U = sf.U
+    out = {}
+    for (s, t), Z in R.items():
+        ns, nt, k = Z.shape[0], Z.shape[1], Z.shape[2]
+        mix = np.kron(sf.V[s].conj().T, sf.V[t].T)
+        mixed = (mix @ Z.reshape(ns * nt, k * k)).reshape(ns, nt, k, k)
+        X = np.empty_like(mixed)
+        with wide_blas():
+            for p in range(ns):
+                for q in range(nt):
+                    X[p, q] = U.T @ mixed[p, q] @ U
+        out[(s, t)] = X
+    return out
+
+
 def to_original(kl, sf, X):
     """The real candidate in the original coordinates from the Schur-coordinate blocks.
 
-    W_st[p, q] = U Re(sum_{p', q'} V_s[p, p'] X_st[p', q'] conj(V_t[q, q'])) U^T. The blocks
-    of ``X`` are released as they are carried over.
+    W_st[p, q] = U Re(sum_{p', q'} V_s[p, p'] X_st[p', q'] conj(V_t[q, q'])) U^T, the
+    diagonal slices W_ss[p, p] symmetrized. The blocks of ``X`` are released as they are
+    carried over.
 
     Returns
     -------
@@ -77,22 +138,38 @@ def to_original(kl, sf, X):
                     W[p, q] = U @ mixed[p, q] @ U.T
                     if s == t and q != p:
                         W[q, p] = W[p, q].T
+                    elif s == t:
+                        # exactly symmetric (fl(a + b) = fl(b + a)): the residual's norm
+                        # bound below reads only the upper slices of a symmetric candidate
+                        W[p, p] = (W[p, p] + W[p, p].T) / 2
         out[key] = W
     return out
 
 
-def _rhs(kl, s, t, p, q, identity, cache):
+def _rhs(kl, s, t, p, q, identity, cache, dtype):
     if identity:
-        return np.eye(kl.size) if s == t and p == q else None
+        return np.eye(kl.size, dtype=dtype) if s == t and p == q else None
     if (s, t) not in cache:
-        cache[(s, t)] = kl.M[s] @ kl.M[t].T
-    return (kl.E[s][p] @ kl.E[t][q]) * cache[(s, t)]
+        cache[(s, t)] = _graph_product(kl.M[s], kl.M[t], dtype)
+    return (np.asarray(kl.E[s][p], dtype) @ np.asarray(kl.E[t][q], dtype)) * cache[(s, t)]
 
 
-def _residual_slice(kl, G, W, s, t, p, q, identity, cache):
+def _graph_product(Ms, Mt, dtype):
+    """Ms Mt^T in ``dtype``. Integer factors (the unweighted graphs' Pi and L-bar Pi) whose
+    products and sums stay below 2^53 multiply exactly in float64, with BLAS; only other
+    factors pay for numpy's longdouble product (no BLAS: about 3 s at k = 1000)."""
+    if dtype == np.float64:
+        return Ms @ Mt.T
+    integers = all(np.array_equal(M, np.round(M)) for M in (Ms, Mt))
+    if integers and Ms.shape[1] * np.abs(Ms).max() * np.abs(Mt).max() < 2.0**53:
+        return np.asarray(Ms @ Mt.T, dtype)
+    return np.asarray(Ms, dtype) @ np.asarray(Mt, dtype).T
+
+
+def _residual_slice(kl, G, W, s, t, p, q, identity, cache, dtype=np.float64):
     k = kl.size
-    R = np.zeros((k, k))
-    rhs = _rhs(kl, s, t, p, q, identity, cache)
+    R = np.zeros((k, k), dtype)
+    rhs = _rhs(kl, s, t, p, q, identity, cache, dtype)
     if rhs is not None:
         R += rhs
     for (a, b), F in kl.F.items():
@@ -165,43 +242,65 @@ def _rhs_rows(kl, identity):
     return out, kl.M[0].shape[1] + kl.E[0].shape[1]
 
 
-def original_residual(kl, W, identity=False):
+def original_residual(kl, W, identity=False, extended=False, keep=False):
     """An upper bound on ||A W + W A^T + RHS||_2 (RHS = B B^T, or I), rounding included.
 
     Parameters
     ----------
     kl : KronLoop
-    W : dict from ``to_original``
+    W : dict from ``to_original`` (float64), or of longdouble blocks
     identity : bool
+    extended : bool
+        Compute the residual in numpy longdouble (unit roundoff ``EPS_EXTENDED``) instead of
+        float64: the step that lets iterative refinement go below float64's floor
+        (``verify.structured.kron_refine``).
+    keep : bool
+        Also return the residual's blocks (float64), every entry pair (p, q) of each upper
+        block (s, t): the right-hand side of a correction.
 
     Returns
     -------
     residual : float
     w_norm : float
         An upper bound on ||W||_2 (largest absolute row sum).
+    blocks : dict, only with ``keep``
     """
-    G = GraphMatrix(kl.Lbar)
+    G = ExtendedGraphMatrix(kl.Lbar) if extended else GraphMatrix(kl.Lbar)
+    dtype, unit = (np.longdouble, EPS_EXTENDED) if extended else (np.float64, EPS)
+    # every product in the residual's precision (a float64 block times a coefficient would
+    # round at eps, outside the rounding bound below)
+    W = {key: np.asarray(Z, dtype) for key, Z in W.items()}
     k, dims = kl.size, kl.dims()
     rows = [np.zeros((d, k)) for d in dims]
-    cache = {}
+    cache, kept = {}, {}
     for (s, t), Z in W.items():
+        if keep:
+            kept[(s, t)] = np.zeros(Z.shape)
         for p in range(Z.shape[0]):
             for q in range(p if s == t else 0, Z.shape[1]):
-                absR = np.abs(_residual_slice(kl, G, W, s, t, p, q, identity, cache))
+                R = _residual_slice(kl, G, W, s, t, p, q, identity, cache, dtype)
+                absR = np.asarray(np.abs(R), float)
                 rows[s][p] += absR.sum(axis=1)
                 if s != t or q != p:
                     rows[t][q] += absR.sum(axis=0)
+                if keep:
+                    kept[(s, t)][p, q] = R
+                    if s == t and q != p:
+                        kept[(s, t)][q, p] = kept[(s, t)][p, q].T
     ones = [np.ones((d, k)) for d in dims]
+    W = {key: np.asarray(Z, float) for key, Z in W.items()}
     w_rows = _abs_times(kl, W, ones)
     rhs_rows, rhs_inner = _rhs_rows(kl, identity)
     inner = G.inner + sum(dims) + 2
     spread = [a + b + c for a, b, c in zip(_abs_A_times(kl, G, w_rows),
                                            _abs_times(kl, W, _abs_AT_ones(kl, G)), rhs_rows)]
-    rounding = 1.01 * inner * EPS * max(x.max() for x in spread)
+    rounding = 1.01 * inner * unit * max(x.max() for x in spread)
     if rhs_inner:
-        rounding += 1.01 * (rhs_inner + 2) * EPS * max(x.max() for x in rhs_rows)
-    r = max(x.max() for x in rows)
-    return float(r + rounding), float(max(x.max() for x in w_rows))
+        rounding += 1.01 * (rhs_inner + 2) * unit * max(x.max() for x in rhs_rows)
+    # the row sums, accumulated in float64, carry their own rounding (relative k eps)
+    r = max(x.max() for x in rows) * (1 + 2 * (k * sum(dims) + 2) * EPS)
+    w_norm = float(max(x.max() for x in w_rows))
+    return (float(r + rounding), w_norm) + ((kept,) if keep else ())
 
 
 def block_traces(W):

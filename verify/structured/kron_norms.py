@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from verify.structured import kron, kron_check
+from verify.structured import kron, kron_check, kron_refine
 from verify.core.errors import UntrustworthyError
 from verify.structured.kron_solve import quasi_sylvester
 from verify.numerics.lyapunov import (HurwitzCertificate, hurwitz_certificate, norm2_upper,
@@ -304,7 +304,27 @@ def pairwise_from_traces(K, KY, scale):
             float(np.sqrt(t + e)), float(lo_all.max()), float(hi_all.max()))
 
 
-def _certificate_traces(kl, sf, tol):
+def _checked_solve(kl, sf, identity, refine):
+    """(candidate, residual bound, how) of the Gramian (or, with ``identity``, of the
+    certificate equation) in the original coordinates: the float64 structured solve, then,
+    when ``refine`` (a residual bound above which to refine) is exceeded, its iterative
+    refinement with the residual in extended precision (``verify.structured.kron_refine``)."""
+    W = kron_check.to_original(kl, sf, kron.gramian(kl, sf, identity=identity))
+    r, _ = kron_check.original_residual(kl, W, identity=identity)
+    if refine is None or not r > refine:
+        return W, r, None
+    ref = kron_refine.refine(kl, sf, W, identity=identity)
+    if not ref.residual < r:
+        return W, r, ref
+    return ref.W, ref.residual, ref
+
+
+def _traces(W):
+    """The x-bar block traces, in float64 whatever the candidate's precision."""
+    return np.asarray(kron_check.block_traces(W), float)
+
+
+def _certificate_traces(kl, sf, tol, refine=None):
     """(KY, factor, r, how): block traces KY with tr(S Y_true S^T) <= factor * (the same form
     of KY) for every x-bar selector S, from the cheapest certificate solve that gives them.
 
@@ -315,7 +335,8 @@ def _certificate_traces(kl, sf, tol):
     <= ||g F_01||_Hinf ||(s^T kron I) G_rest||_H2: KY = ||g||_H2^2 I + ||g F_01||_Hinf^2
     KY_rest / (1 - r_rest), with KY_rest from the certificate solve of the rest alone (no
     x-bar blocks, and none of the complex ones when F_00 has complex eigenvalues). Otherwise
-    the certificate solve of the whole cascade.
+    the certificate solve of the whole cascade. ``refine``: refine the certificate solve
+    when its residual exceeds this (``_checked_solve``).
     """
     from verify.numerics import norms
 
@@ -323,28 +344,32 @@ def _certificate_traces(kl, sf, tol):
                   and all(key in ((0, 0), (0, 1)) for key in kl.F if 0 in key))
     if chain_head:
         rest = kl.tail()
-        Y = kron_check.to_original(rest, sf.tail(), kron.gramian(rest, sf.tail(),
-                                                                 identity=True))
-        r_rest, _ = kron_check.original_residual(rest, Y, identity=True)
-        KY_rest = kron_check.block_traces(Y)
+        Y, r_rest, ref = _checked_solve(rest, sf.tail(), True, refine)
+        KY_rest = _traces(Y)
         del Y
+        refined = f", {ref.describe()}" if ref is not None else ""
         F00 = kl.F[(0, 0)]
         I = np.eye(F00.shape[0])
         h2 = norms.h2_norm(F00, I, I, tol).upper
         gain = norms.hinf_norm(F00, kl.F[(0, 1)], I, tol).upper
         if not r_rest < 1:
-            return None, 1.0, r_rest, "certificate solve of the cascade after x-bar"
+            return None, 1.0, r_rest, "certificate solve of the cascade after x-bar" + refined
         KY = h2**2 * np.eye(kl.size) + gain**2 / (1 - r_rest) * KY_rest
         return KY, 1.0, r_rest, ("certificate solve of the cascade after x-bar, with the "
                                  f"x-bar agent's ||g||_H2 = {h2:.4g} and ||g F_01||_Hinf = "
-                                 f"{gain:.4g}")
-    Y = kron_check.to_original(kl, sf, kron.gramian(kl, sf, identity=True))
-    r_Y, _ = kron_check.original_residual(kl, Y, identity=True)
-    KY = kron_check.block_traces(Y)
-    return KY, 1.0 / (1 - r_Y) if r_Y < 1 else np.inf, r_Y, "certificate solve (right-hand side I)"
+                                 f"{gain:.4g}" + refined)
+    Y, r_Y, ref = _checked_solve(kl, sf, True, refine)
+    KY = _traces(Y)
+    how = "certificate solve (right-hand side I)" + (f", {ref.describe()}" if ref else "")
+    return KY, 1.0 / (1 - r_Y) if r_Y < 1 else np.inf, r_Y, how
 
 
-def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certificate=None):
+#: Refined, the certificate solve's residual is pushed below this (its factor 1 / (1 - r)).
+CERTIFICATE_REFINE = 0.05
+
+
+def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certificate=None,
+                  refine=True):
     """||T_{w x-bar}||_H2 of a KronLoop with a rigorous-in-float64 error bound.
 
     Parameters
@@ -357,16 +382,21 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
         Reuse a Schur form already computed for ``kl``.
     certificate : StructuredCertificate, optional
         Reuse a certificate already computed for ``kl``.
+    refine : bool
+        When the float64 bound is wider than ``max_relative_error`` (or there is none),
+        refine the Gramian and the certificate solve with their residuals in extended
+        precision (``verify.structured.kron_refine``) before refusing.
 
     Returns
     -------
     StructuredH2
+        ``details["refined"]`` says whether (and how) the candidates were refined.
 
     Raises
     ------
     UntrustworthyError
-        Not certified Hurwitz, the certificate solve's residual is not below 1, or the
-        error bound is too wide.
+        Not certified Hurwitz, or the bound is still too wide (or missing) after
+        refinement; the message estimates the precision a solve would need.
     """
     if max_relative_error is None:
         max_relative_error = tol.h2_relative_error
@@ -374,27 +404,64 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
     cert = certificate if certificate is not None else structured_certificate(kl, sf, tol)
     if not cert.certified:
         raise UntrustworthyError(f"the realization is not certified Hurwitz: {cert.reason}")
-    W = kron_check.to_original(kl, sf, kron.gramian(kl, sf))
-    res_W, _ = kron_check.original_residual(kl, W)
-    K = kron_check.block_traces(W)
+    W, res_W, _ = _checked_solve(kl, sf, False, None)
+    first = _assemble(kl, cert, _traces(W), res_W, *_certificate_traces(kl, sf, tol))
+    if _acceptable(first, max_relative_error) or not refine:
+        del W
+        return _checked(first, max_relative_error)
+    # the float64 bound is too wide: refine both solves, the Gramian only as far as needed
+    ref = kron_refine.refine(kl, sf, W)
     del W
+    K, res_W = _traces(ref.W), ref.residual
+    del ref.W
+    KY_parts = _certificate_traces(kl, sf, tol, refine=CERTIFICATE_REFINE)
+    second = _assemble(kl, cert, K, res_W, *KY_parts)
+    second.details["refined"] = ref.describe()
+    best = second if _width(second) <= _width(first) else first
+    return _checked(best, max_relative_error, refinement=ref, certificate_residual=KY_parts[2])
+
+
+def _assemble(kl, cert, K, res_W, KY, scale, r_Y, how):
+    """The StructuredH2 from the traces and residuals (KY None: no bound)."""
     t = float(np.trace(K))
-    details = {"residual_W": res_W}
-    KY, scale, r_Y, how = _certificate_traces(kl, sf, tol)
-    details.update({"residual_Y": r_Y, "error_bound": how})
-    if not r_Y < 1:
-        raise UntrustworthyError(
-            f"H2 = {np.sqrt(max(t, 0.0)):.6g} has no error bound: the certificate solve's "
-            f"residual {r_Y:.1e} is not below 1 (the loop under unit noise is too "
-            "ill-conditioned for float64 residuals, as for long paths and rings)")
+    details = {"residual_W": res_W, "residual_Y": r_Y, "error_bound": how}
+    if KY is None or not r_Y < 1:
+        return StructuredH2(float(np.sqrt(max(t, 0.0))), 0.0, np.inf, K, KY, np.inf,
+                            float(res_W), cert, details)
     scale = res_W * scale
     e = scale * float(np.trace(KY))
-    result = StructuredH2(float(np.sqrt(max(t, 0.0))), float(np.sqrt(max(t - e, 0.0))),
-                          float(np.sqrt(t + e)), K, KY, float(scale), float(res_W), cert,
-                          details)
-    if result.relative_error > max_relative_error:
+    return StructuredH2(float(np.sqrt(max(t, 0.0))), float(np.sqrt(max(t - e, 0.0))),
+                        float(np.sqrt(t + e)), K, KY, float(scale), float(res_W), cert,
+                        details)
+
+
+def _width(h):
+    return h.relative_error if np.isfinite(h.upper) else np.inf
+
+
+def _acceptable(h, max_relative_error):
+    return np.isfinite(h.upper) and h.relative_error <= max_relative_error
+
+
+def _checked(h, max_relative_error, refinement=None, certificate_residual=None):
+    """``h`` if its bound is narrow enough, else UntrustworthyError with the reason."""
+    if _acceptable(h, max_relative_error):
+        return h
+    tried = f"; {refinement.describe()}" if refinement is not None else ""
+    if not np.isfinite(h.upper):
+        r_Y = h.details["residual_Y"]
+        digits, name = kron_refine.precision_needed(r_Y if certificate_residual is None
+                                                    else max(r_Y, certificate_residual))
         raise UntrustworthyError(
-            f"H2 = {result.value:.6g} with error bound {result.relative_error:.1e} "
-            f"(relative), wider than {max_relative_error:.0e}: structured Gramian residual "
-            f"{res_W:.1e} (an ill-conditioned loop, as for long paths and rings)")
-    return result
+            f"H2 = {h.value:.6g} has no error bound: the certificate solve's residual "
+            f"{r_Y:.1e} is not below 1{tried} (the loop under unit noise is too "
+            "ill-conditioned for a float64 solve, as for long paths and rings; a solve "
+            f"carrying about {digits} significant digits, {name}, would be needed)")
+    digits, name = kron_refine.precision_needed(
+        h.relative_error * EPS / kron_check.EPS_EXTENDED if refinement is not None
+        else h.relative_error, max_relative_error)
+    raise UntrustworthyError(
+        f"H2 = {h.value:.6g} with error bound {h.relative_error:.1e} (relative), wider than "
+        f"{max_relative_error:.0e}: structured Gramian residual {h.residual:.1e}{tried} (an "
+        f"ill-conditioned loop, as for long paths and rings; about {digits} significant "
+        f"digits, {name}, would be needed)")
