@@ -121,6 +121,25 @@ def test_quasi_triangular_solves_put_back(m, n):
     assert np.abs(res - Rc).max() <= 1e-10 * np.abs(Rc).max()
     Y = kron_solve.left_solve(A, shift_a + 1j, Rc)
     assert np.abs((A + (shift_a + 1j) * np.eye(m)) @ Y - Rc).max() <= 1e-10 * np.abs(Rc).max()
+    # a real operator on a complex right-hand side (real and imaginary parts apart)
+    Zr = kron_solve.quasi_sylvester(A, shift_a, B, shift_b, Rc)
+    res = (A + shift_a * np.eye(m)) @ Zr + Zr @ (B + shift_b * np.eye(n)).T
+    assert np.abs(res - Rc).max() <= 1e-10 * np.abs(Rc).max()
+
+
+def test_complex_schur_cache_is_keyed_by_content():
+    # negative control for the cache: two blocks of one shape, solved in turn, each with its
+    # own Schur form (a cache keyed by shape or position would hand the first to the second)
+    rng = np.random.default_rng(7)
+    blocks = [sla.schur(rng.standard_normal((40, 40)), output="real")[0] for _ in range(2)]
+    R = rng.standard_normal((40, 40)) + 1j * rng.standard_normal((40, 40))
+    kron_solve._CSF_CACHE.clear()
+    for A in blocks + blocks:
+        shift = 3.0 + np.abs(np.diag(A)).max() + 0.5j
+        Z = kron_solve.quasi_sylvester(A, shift, A, shift, R)
+        res = (A + shift * np.eye(40)) @ Z + Z @ (A + shift * np.eye(40)).T - R
+        assert np.abs(res).max() <= 1e-10 * np.abs(R).max()
+    assert len(kron_solve._CSF_CACHE) == 2
 
 
 def test_structured_certificate_matches_the_dense_decision():

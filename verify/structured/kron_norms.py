@@ -59,8 +59,10 @@ def graph_decay(U, T, Lbar, tol=DEFAULT):
     Schur coordinates) is checked in the original coordinates: R = As Y + Y As^T - I
     (As = L-bar - shift I) with ||R|| <= r < 1, rounding included, and Y > 0 (Rump's
     criterion, ``rump_positive_definite``) give L-bar Y + Y L-bar^T >= (1 - r) I + 2 shift Y,
-    so Re mu >= alpha = shift + (1 - r) / (2 lmax(Y)). Shifts 0 and half the smallest computed
-    Re mu are tried; the one proving the larger alpha is kept.
+    so Re mu >= alpha = shift + (1 - r) / (2 lmax(Y)). Half the smallest computed Re mu is
+    tried first: alpha >= that shift whenever it is certified, while the unshifted
+    certificate proves at most twice that shift (alpha <= min Re mu), and less on a
+    non-normal L-bar; the shift 0 only when the first fails: one graph-sized solve, not two.
 
     Returns
     -------
@@ -69,7 +71,9 @@ def graph_decay(U, T, Lbar, tol=DEFAULT):
     k = T.shape[0]
     best, reason = None, ""
     shift0 = 0.5 * float(np.min(np.diag(T)))
-    for shift in (0.0, shift0) if shift0 > 0 else (0.0,):
+    for shift in (shift0, 0.0) if shift0 > 0 else (0.0,):
+        if best is not None:
+            break
         Ts = T - shift * np.eye(k)
         Yt = quasi_sylvester(Ts, 0.0, Ts, 0.0, np.eye(k))
         Y = U @ Yt @ U.T
@@ -404,8 +408,8 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
     cert = certificate if certificate is not None else structured_certificate(kl, sf, tol)
     if not cert.certified:
         raise UntrustworthyError(f"the realization is not certified Hurwitz: {cert.reason}")
-    W, res_W, _ = _checked_solve(kl, sf, False, None)
-    first = _assemble(kl, cert, _traces(W), res_W, *_certificate_traces(kl, sf, tol))
+    W, res_W, KY_parts = _both_solves(kl, sf, tol)
+    first = _assemble(kl, cert, _traces(W), res_W, *KY_parts)
     if _acceptable(first, max_relative_error) or not refine:
         del W
         return _checked(first, max_relative_error)
@@ -419,6 +423,18 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
     second.details["refined"] = ref.describe()
     best = second if _width(second) <= _width(first) else first
     return _checked(best, max_relative_error, refinement=ref, certificate_residual=KY_parts[2])
+
+
+def _both_solves(kl, sf, tol):
+    """The Gramian and the certificate traces, the two independent structured solves run on
+    two threads (numpy's BLAS and LAPACK calls release the GIL; on a 2-core machine the
+    certificate solve then costs little wall time). Each thread's results are its own."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        certificate = pool.submit(_certificate_traces, kl, sf, tol)
+        W, res_W, _ = _checked_solve(kl, sf, False, None)
+        return W, res_W, certificate.result()
 
 
 def _assemble(kl, cert, K, res_W, KY, scale, r_Y, how):

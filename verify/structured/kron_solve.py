@@ -38,7 +38,7 @@ __all__ = ["left_solve", "quasi_sylvester", "elementary_solve", "real_times", "t
            "BASE"]
 
 #: Blocks at most this size go to LAPACK.
-BASE = 64
+BASE = 128
 
 
 def _split(T, h):
@@ -88,22 +88,50 @@ def left_solve(T, c, R):
     return np.concatenate([Z1, Z2])
 
 
+def _real_base(A, a, B, b, R):
+    X, scale, info = lapack.dtrsyl(A + a * np.eye(A.shape[0]), B + b * np.eye(B.shape[0]), R,
+                                   trana="N", tranb="T", isgn=1)
+    if info < 0:
+        raise SolverError(f"trsyl: argument {-info} is invalid")
+    return X / scale if scale != 1.0 else X
+
+
+#: Complex Schur forms of the base blocks, by content: every entry pair (p, q) of a loop
+#: splits the same T at the same points, so the same few blocks recur (at most 64 kept:
+#: 32 MB at BASE = 128).
+_CSF_CACHE = {}
+_CSF_CACHE_MAX = 64
+
+
+def _complex_schur(A):
+    key = (A.shape, A.tobytes())
+    hit = _CSF_CACHE.get(key)
+    if hit is None:
+        if len(_CSF_CACHE) >= _CSF_CACHE_MAX:
+            _CSF_CACHE.clear()
+        hit = _CSF_CACHE[key] = sla.rsf2csf(A, np.eye(A.shape[0]))
+    return hit
+
+
 def _base_sylvester(A, a, B, b, R):
     """(A + a I) Z + Z (B + b I)^T = R on a block small enough for LAPACK."""
     m, n = R.shape
-    if not (np.iscomplexobj(R) or np.iscomplex(a) or np.iscomplex(b)):
-        X, scale, info = lapack.dtrsyl(A + a * np.eye(m), B + b * np.eye(n), R,
-                                       trana="N", tranb="T", isgn=1)
-    else:
-        # ztrsyl needs triangular factors: a complex Schur form of each small real block.
-        Ta, Qa = sla.rsf2csf(A, np.eye(m))
-        Tb, Qb = sla.rsf2csf(B, np.eye(n))
-        C = Qa.conj().T @ R @ Qb.conj()
-        # (Ta + a) Y + Y (Tb + b)^T = C; ztrsyl takes op(B) = B^H only, and
-        # (Tb + b)^T = (conj(Tb) + conj(b))^H with conj(Tb) upper triangular too.
-        Y, scale, info = lapack.ztrsyl(Ta + a * np.eye(m), Tb.conj() + np.conj(b) * np.eye(n),
-                                       C, trana="N", tranb="C", isgn=1)
-        X = Qa @ Y @ Qb.T
+    if not (np.iscomplex(a) or np.iscomplex(b)):
+        a, b = float(np.real(a)), float(np.real(b))
+        if not np.iscomplexobj(R):
+            return _real_base(A, a, B, b, R)
+        # a real operator: its real and imaginary parts separately, in real arithmetic
+        return _real_base(A, a, B, b, np.ascontiguousarray(R.real)) + 1j * _real_base(
+            A, a, B, b, np.ascontiguousarray(R.imag))
+    # ztrsyl needs triangular factors: a complex Schur form of each small real block.
+    Ta, Qa = _complex_schur(A)
+    Tb, Qb = _complex_schur(B)
+    C = Qa.conj().T @ R @ Qb.conj()
+    # (Ta + a) Y + Y (Tb + b)^T = C; ztrsyl takes op(B) = B^H only, and
+    # (Tb + b)^T = (conj(Tb) + conj(b))^H with conj(Tb) upper triangular too.
+    Y, scale, info = lapack.ztrsyl(Ta + a * np.eye(m), Tb.conj() + np.conj(b) * np.eye(n),
+                                   C, trana="N", tranb="C", isgn=1)
+    X = Qa @ Y @ Qb.T
     if info < 0:
         raise SolverError(f"trsyl: argument {-info} is invalid")
     # info = 1: the two sides (nearly) share an eigenvalue and LAPACK perturbed them; the
