@@ -17,13 +17,17 @@ name.)
 
 from verify.core.version import __version__
 
-_API = ("load_model", "load_graph", "selection", "run", "compute_norms", "design_for_target",
+_API = ("closed_loop", "load_model", "load_graph", "selection", "run", "compute_norms", "design_for_target",
         "make_report", "reproduce_baseline", "run_sweep", "RunResult", "NormsResult",
         "DesignReport", "ReportResult", "ReproduceResult", "SweepResult")
 __all__ = ["__version__", *_API]
 
 
 def __getattr__(name):
+    if name == "closed_loop":
+        from verify.loops import closed_loop
+
+        return closed_loop
     if name in _API:
         from verify import api
 

@@ -1,0 +1,116 @@
+"""The closed loops out (verify.loops): python-control's own H2 norm of the exported loop
+against the toolkit's certified norm, the pair and network outputs against each other, the
+export files read back, and the bad parameters."""
+
+import json
+import os
+
+import control
+import numpy as np
+import pytest
+import scipy.io
+
+import verify
+from verify import loops
+from verify.core.errors import InputError
+
+CASES = [("paper-N3", "full"), ("paper-N3", "partial"), ("random:12:1", "full"),
+         ("random:12:1", "partial")]
+
+
+def _toolkit(graph, protocol, rho=4.0, delta=0.0004):
+    res = verify.compute_norms(verify.selection(graphs=[graph], rho=[rho], delta=delta),
+                               protocols=[protocol])
+    (record,) = res.records
+    return record
+
+
+@pytest.mark.parametrize("graph,protocol", CASES)
+def test_python_control_h2_equals_verify_norms(graph, protocol):
+    sys = verify.closed_loop("paper", graph, protocol, rho=4.0, delta=0.0004)
+    assert isinstance(sys, control.StateSpace)
+    record = _toolkit(graph, protocol)
+    h2 = control.norm(sys, 2)
+    assert abs(h2 - record["h2_xbar"]) <= 1e-8 * record["h2_xbar"]
+    # and the pair of the largest pairwise norm, through the pair output
+    i, j = record["h2_pairwise_argmax"]
+    pair = verify.closed_loop("paper", graph, protocol, rho=4.0, delta=0.0004,
+                              output=f"pair:{i},{j}")
+    assert abs(control.norm(pair, 2) - record["h2_pairwise_max"]) <= \
+        1e-8 * record["h2_pairwise_max"]
+
+
+def test_pair_output_equals_the_network_realization():
+    # two realizations of w -> x_1 - x_3: the proof's coordinates and the N-agent network
+    # (a different state space: states x, chi of every agent), at a few frequencies
+    pair = loops.loop_matrices("paper", "paper-N3", "partial", 4.0, 0.0004, "pair:1,3")
+    net = loops.loop_matrices("paper", "paper-N3", "partial", 4.0, 0.0004, "agents")
+    n = 3
+    D = np.zeros((n, net.C.shape[0]))
+    D[:, 0:n], D[:, 2 * n:3 * n] = np.eye(n), -np.eye(n)
+    for s in (0.3j, 1.0 + 2j, 7j):
+        g1 = pair.C @ np.linalg.solve(s * np.eye(pair.A.shape[0]) - pair.A, pair.B)
+        g2 = D @ net.C @ np.linalg.solve(s * np.eye(net.A.shape[0]) - net.A, net.B)
+        assert np.abs(g1 - g2).max() <= 1e-9 * max(1.0, np.abs(g1).max())
+    assert net.states[:2] == ["x_1_1", "x_1_2"] and "x-hat_3_3" in net.states
+
+
+def test_wrong_delta_changes_the_norm():
+    # negative control: the comparison above is not vacuous, another delta moves the norm
+    a = control.norm(verify.closed_loop("paper", "paper-N3", "partial", 4.0, 0.0004), 2)
+    b = control.norm(verify.closed_loop("paper", "paper-N3", "partial", 4.0, 0.002), 2)
+    assert abs(a - b) > 1e-3 * a
+
+
+def test_auto_delta_is_the_claims_choice():
+    lm = loops.loop_matrices("paper", "paper-N3", "partial", 4.0)
+    assert lm.info["delta_how"].startswith("auto: delta_max/2")
+    assert 0 < lm.info["delta"] < 0.00623
+
+
+@pytest.mark.parametrize("kwargs,field", [
+    ({"output": "pair:1,1"}, "output"), ({"output": "pair:0,2"}, "output"),
+    ({"output": "states"}, "output"), ({"protocol": "both"}, "protocol"),
+    ({"rho": -1.0}, "rho"), ({"rho": True}, "rho"), ({"rho": float("nan")}, "rho"),
+    ({"protocol": "partial", "delta": 0.01}, "delta"),
+    ({"protocol": "partial", "delta": -1.0}, "delta"),
+    ({"graph": "random:4000:1"}, "graph"),
+])
+def test_bad_parameters_name_the_parameter(kwargs, field):
+    args = {"model": "paper", "graph": "paper-N3", "protocol": "full", "rho": 4.0}
+    args.update(kwargs)
+    with pytest.raises(InputError) as err:
+        loops.loop_matrices(**args)
+    assert str(err.value).startswith(field + ":")
+
+
+@pytest.mark.parametrize("fmt", loops.EXPORT_FORMATS)
+def test_export_reads_back(tmp_path, fmt):
+    lm = loops.loop_matrices("paper", "paper-N3", "full", 4.0)
+    path = loops.export_loop(lm, tmp_path / f"loop.{fmt}")
+    if fmt == "mat":
+        data = scipy.io.loadmat(path)
+        A, info = data["A"], json.loads(str(data["info"][0]))
+    elif fmt == "npz":
+        data = np.load(path)
+        A, info = data["A"], json.loads(str(data["info"]))
+        assert list(data["states"]) == lm.states
+    else:
+        with open(path) as fh:
+            data = json.load(fh)
+        A, info = np.array(data["A"]), data["info"]
+        assert data["schema"] == "verify.loop/1" and data["outputs"] == lm.outputs
+    assert np.array_equal(A, lm.A)
+    assert info["rho"] == 4.0 and info["graph"] == "paper-N3"
+    assert os.listdir(tmp_path) == [f"loop.{fmt}"]       # no temporary left behind
+
+
+def test_export_refuses_bad_paths(tmp_path):
+    lm = loops.loop_matrices("paper", "paper-N3", "full", 4.0)
+    with pytest.raises(InputError, match="^out:.*.mat, .npz or .json"):
+        loops.export_loop(lm, tmp_path / "loop.txt")
+    with pytest.raises(InputError, match="^out: cannot write"):
+        loops.export_loop(lm, "/proc/nope/loop.mat")
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(InputError, match="^out: cannot write"):
+        loops.export_loop(lm, tmp_path / "file" / "loop.npz")
