@@ -18,8 +18,8 @@ name.)
 from verify.core.version import __version__
 
 _API = ("closed_loop", "load_model", "load_graph", "selection", "run", "compute_norms",
-        "design_for_target", "make_report", "reproduce_baseline", "run_sweep", "RunResult", "NormsResult",
-        "DesignReport", "ReportResult", "ReproduceResult", "SweepResult")
+        "design_for_target", "make_report", "reproduce_baseline", "run_sweep", "RunResult",
+        "NormsResult", "DesignReport", "ReportResult", "ReproduceResult", "SweepResult")
 __all__ = ["__version__", *_API]
 
 
