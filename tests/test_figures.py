@@ -417,3 +417,12 @@ def test_a_flat_w2_curve_is_drawn_flat_not_zoomed_onto_its_noise():
     assert lo == pytest.approx(1.7371813 * 0.9, rel=1e-6)
     assert hi == pytest.approx(1.7371813 * 1.1, rel=1e-6)
     assert not ax.yaxis.get_major_formatter().get_useOffset()
+
+
+def test_h2_against_delta_without_the_paper_mark(tmp_path):
+    # issue 21: on another model the paper's delta = 0.0004 is not marked
+    rec = figures.h2_against_delta_figure(delta_records(), tmp_path, "g", 10.0,
+                                          paper_mark=False)
+    assert "the paper's" not in rec.caption and "delta_max / 2" in rec.caption
+    marked = figures.h2_against_delta_figure(delta_records(), tmp_path, "g", 10.0)
+    assert "the paper's delta" in marked.caption

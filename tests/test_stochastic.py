@@ -285,10 +285,40 @@ def test_paper_figure_case_I(tmp_path, ws3):
     assert r.data["seed"] == 0 and r.data["sync"]["horizon"] > 0
 
 
-def test_figures_skip_a_non_paper_model_without_paper_cases(tmp_path):
+def test_figures_of_a_user_model_at_the_selections_rho(tmp_path):
+    # issue 21: the Figures 2-3 panels for any model, at the selection's rho, delta = auto
+    from verify.report.figures_paper import example_cases, paper_figures
+
+    ws = _ws("double-integrator", ("ring:4",), default_cases([2.0, 5.0]))
+    cases = example_cases(ws)
+    assert [r for r, _ in cases] == [2.0, 5.0]
+    for rho, delta in cases:
+        assert delta == pytest.approx(ws.delta_max(rho)[0] / 2)
+    (rec,) = paper_figures(ws, tmp_path)
+    assert rec.title.startswith("Example on graph ring:4") and "0.0004" not in rec.caption
+    noise = rec.data["noise"]
+    assert [n["rho"] for n in noise] == [2.0, 5.0]
+    # the H2 norm drawn is the toolkit's, at the resolved delta
+    assert noise[1]["h2_xbar"] == pytest.approx(
+        ws.h2("partial", ws.graphs[0], 5.0, cases[1][1]).value)
+
+
+def test_user_model_cases_three_at_most_and_inadmissible_delta_left_out():
+    from verify.report.figures_paper import example_cases
+
+    ws = _ws("double-integrator", ("ring:4",), default_cases([1.0, 2.0, 4.0, 8.0, 16.0]))
+    assert [r for r, _ in example_cases(ws)] == [1.0, 4.0, 16.0]
+    # negative control: an explicit delta far above delta_max(4) admits no Q_rho; the case
+    # falls back to delta = auto rather than drawing a loop that does not exist
+    ws = _ws("double-integrator", ("ring:4",), default_cases([4.0], delta=1e3))
+    ((rho, delta),) = example_cases(ws)
+    assert rho == 4.0 and delta == pytest.approx(ws.delta_max(4.0)[0] / 2)
+
+
+def test_figures_skip_a_graph_that_cannot_synchronize(tmp_path):
     from verify.report.figures_paper import paper_figures
 
-    ws = _ws("double-integrator", ("ring:4",), default_cases([2.0]))
+    ws = _ws("double-integrator", ("nospan:5:1",), default_cases([2.0]))
     assert paper_figures(ws, tmp_path) == []
     assert not any(tmp_path.iterdir())
 

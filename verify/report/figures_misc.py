@@ -316,7 +316,8 @@ def _shared_delta_max(recs):
     return float(np.median(vals))
 
 
-def h2_against_delta_figure(records, outdir, graph, rho, section="design", name=None):
+def h2_against_delta_figure(records, outdir, graph, rho, section="design", name=None,
+                            paper_mark=True):
     """The H2 norms of Protocol 2 against delta at a fixed rho.
 
     Parameters
@@ -333,6 +334,8 @@ def h2_against_delta_figure(records, outdir, graph, rho, section="design", name=
         The report section (``"design"`` or ``"thm2.bound_W"``).
     name : str, optional
         File stem (default ``h2-vs-delta-<graph>-rho<rho>``, made file-safe).
+    paper_mark : bool
+        Mark the paper's delta = 0.0004 (only meaningful on the paper's model).
 
     Returns
     -------
@@ -361,7 +364,7 @@ def h2_against_delta_figure(records, outdir, graph, rho, section="design", name=
             ax.plot(*zip(*pts), mk, ms=STYLE["marker_size"], label=labels[key],
                     color=STYLE["true"] if key == "h2_xbar" else STYLE["true_alt"])
     xs = [x for pts in series.values() for x, _ in pts]
-    marks = _delta_marks(ax, dmax, use_ratio, min(xs), max(xs))
+    marks = _delta_marks(ax, dmax, use_ratio, min(xs), max(xs), paper_mark)
     ys = [y for pts in series.values() for _, y in pts]
     log_scale(ax, y=max(ys) / min(ys) > LOG_Y_RATIO)  # a linear axis reads better inside a decade
     ax.set_xlabel(r"$\delta/\delta_{max}(\rho)$ (dimensionless, log scale)" if use_ratio else
@@ -386,7 +389,7 @@ def h2_against_delta_figure(records, outdir, graph, rho, section="design", name=
     return save_figure(fig, outdir, stem, section, title, caption, data)
 
 
-def _delta_marks(ax, dmax, use_ratio, lo, hi):
+def _delta_marks(ax, dmax, use_ratio, lo, hi, paper_mark=True):
     out = []
     auto = AUTO_FRACTION if use_ratio else (AUTO_FRACTION * dmax if dmax else None)
     if auto is not None and lo <= auto <= hi:
@@ -394,7 +397,7 @@ def _delta_marks(ax, dmax, use_ratio, lo, hi):
                    label=r"$\delta$ = auto = $\delta_{max}/2$")
         out.append("Dashed green: delta = auto = delta_max / 2.")
     paper = PAPER_DELTA / dmax if use_ratio else PAPER_DELTA
-    if lo <= paper <= hi:
+    if paper_mark and lo <= paper <= hi:
         share = f" ({fmt(100 * PAPER_DELTA / dmax, 2)}% of delta_max)" if dmax else ""
         ax.axvline(paper, color=STYLE["violated"], ls=":", lw=1.3,
                    label=rf"$\delta$ = {PAPER_DELTA:g}, the paper's" + share.replace(

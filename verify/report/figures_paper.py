@@ -82,15 +82,30 @@ def _paper_label(graph):
 
 
 def example_cases(ws):
-    """[(rho, delta)] of the example: the paper's (4, 6, 10 at 0.0004) on the paper's model;
-    on another model the selection's paper cases (explicit deltas only), else none."""
+    """[(rho, delta)] of the example: the paper's (4, 6, 10 at 0.0004) on the paper's model; on
+    another model the selection's own cases (the rho given with --rho, else the paper's rho),
+    each delta as given or, for "auto", delta_max(rho) / 2, at most three (the smallest, the
+    middle and the largest rho). A case whose delta admits no Q_rho is left out (the claims
+    report it); when that leaves none, the same rho at delta = auto."""
     if _is_paper_model(ws.model):
         return [(r, PAPER_DELTA) for r in PAPER_RHO]
+    chosen = ([c for c in ws.selection.cases if c.origin == "user"]
+              or [c for c in ws.selection.cases if c.origin == "paper"])
+    out = _resolved(ws, chosen, lambda c: c.delta) or _resolved(ws, chosen, lambda c: "auto")
+    return [out[0], out[len(out) // 2], out[-1]] if len(out) > 3 else out
+
+
+def _resolved(ws, cases, spec_of):
     out = []
-    for c in ws.selection.cases:
-        if c.origin == "paper" and c.delta != "auto" and (c.rho, c.delta) not in out:
-            out.append((c.rho, c.delta))
-    return sorted(out)
+    for c in sorted(cases, key=lambda c: c.rho):
+        try:
+            delta, _ = ws.delta_for(c.rho, spec_of(c))
+            ws.Q(c.rho, delta)
+        except VerifyError:
+            continue
+        if (c.rho, delta) not in out:
+            out.append((c.rho, delta))
+    return out
 
 
 def _safe_name(text):
@@ -251,7 +266,10 @@ def _caption(graph, cases, sync, runs, pair, seed):
     rhos = ", ".join(f"{r:g}" for r, _ in cases)
     rows = "; ".join(f"rho = {r['rho']:g}: RMS {r['rms_xbar']:.3g} vs H2 {r['h2_xbar']:.3g}"
                      for r in runs)
-    return (f"Protocol 2 on graph {graph.name} (N = {graph.N}), delta = {cases[0][1]:g}. "
+    deltas = {d for _, d in cases}
+    delta = (f"delta = {cases[0][1]:g}" if len(deltas) == 1 else "delta = " + ", ".join(
+        f"{d:.4g} at rho = {r:g}" for r, d in cases))
+    return (f"Protocol 2 on graph {graph.name} (N = {graph.N}), {delta}. "
             f"(a), (b): no disturbance, rho = {cases[0][0]:g}, random agent states (seed "
             f"{seed}), horizon {sync['horizon']:.3g} s ({SYNC_DECAY:g} slowest decay times; "
             f"(a) shows the first {STATES_WINDOW_DECAY:g}, where the states merge); "
