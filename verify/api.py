@@ -20,7 +20,7 @@ from pathlib import Path
 
 from verify.core import progress
 from verify.core.threads import with_limited_blas
-from verify.core.errors import InputError
+from verify.core.errors import InputError, api_names
 from verify.claims.workspace import Selection, Workspace
 # the selection and the run, exposed here with the other commands' functions
 from verify.runs import (DEFAULT_GRAPHS, RunResult, _as_selection, _claim_patterns,  # noqa: F401
@@ -70,6 +70,7 @@ class NormsResult:
         return _html_table(keys, rows, numeric=(2, 3, 4, 5))
 
 
+@api_names
 @with_limited_blas
 def compute_norms(sel=None, *, protocols=("full", "partial"), what=None, quiet=True,
                   command=None, **kwargs):
@@ -132,6 +133,7 @@ class DesignReport:
         return design_table_html([r.to_dict() for r in self.results])
 
 
+@api_names
 def parse_gammas(gamma):
     """Targets G from a number, a comma-separated string or a sequence, each parsed by
     :func:`verify.design_search.parse_gamma`.
@@ -150,6 +152,7 @@ def parse_gammas(gamma):
     return [parse_gamma(g) for g in values]
 
 
+@api_names
 @with_limited_blas
 def design_for_target(gamma, sel=None, *, protocols=("full", "partial"), workspace=None, **kwargs):
     """The smallest rho (and, for Protocol 2, the delta) with true ||T_{w x-bar}||_H2 < gamma,
@@ -214,6 +217,7 @@ class ReportResult:
 DEFAULT_REPORT_GAMMA = (0.1, 0.01)
 
 
+@api_names
 @with_limited_blas
 def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=True,
            command=None, **kwargs):
@@ -364,6 +368,7 @@ class ReproduceResult:
         return f"<div><b>{_e(head)}</b><ul>{items}</ul><ul class='muted'>{notes}</ul></div>"
 
 
+@api_names
 @with_limited_blas
 def reproduce_baseline(baseline, *, on_result=None):
     """Re-run what a results document recorded and compare (``verify reproduce``).
@@ -429,6 +434,7 @@ class SweepResult:
                             "verdicts"], rows)
 
 
+@api_names
 def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.0004",
               model="paper", claims=None, workers=1, scheduler=None, out=None, quiet=True):
     """``verify sweep``: the claims on graph families, checkpointed in the SQLite file ``db``.

@@ -67,6 +67,7 @@ def build_parser():
                      "almost synchronization paper by computation.")
     parser.add_argument("--version", action=_Version, help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser.commands = sub.choices  # name -> its parser (errors name its flags)
     run = sub.add_parser("run", help="run the claims and print a verdict table")
     _selection_flags(run)
     run.add_argument("--json", metavar="PATH", help="write verify.results/1 ('-': stdout)")
@@ -374,16 +375,30 @@ COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_
             "reproduce": cmd_reproduce, "design": cmd_design, "sweep": cmd_sweep}
 
 
+def _as_flag(exc, command):
+    """The error with its field named as the command's flag: the Python interface names its
+    parameters (``rho``, ``graphs``, ``out``), the command line its flags (``--rho``)."""
+    field = exc.field
+    if command is None or not isinstance(field, str) or field.startswith("-"):
+        return exc
+    flags = {o for a in command._actions for o in a.option_strings}
+    flag = "--" + {"graphs": "graph", "protocols": "protocol"}.get(field, field)
+    return InputError(flag, exc.expected) if flag in flags else exc
+
+
 def main(argv=None, out=None):
     """Run the command line; returns the exit code (never raises, but for
     KeyboardInterrupt and SystemExit)."""
     out = out or sys.stdout
+    command = None
     try:
+        parser = build_parser()
         try:
-            args = build_parser().parse_args(argv)
+            args = parser.parse_args(argv)
         except _VersionRequested:
             out.write(f"verify {__version__}\n")
             return 0
+        command = parser.commands[args.command]
         from verify.core.threads import limited_blas
         from verify.claims.workspace import certify_enabled
 
@@ -391,7 +406,7 @@ def main(argv=None, out=None):
         with limited_blas():
             return COMMANDS[args.command](args, out)
     except InputError as exc:
-        sys.stderr.write(f"error: {one_line(exc)}\n")
+        sys.stderr.write(f"error: {one_line(_as_flag(exc, command))}\n")
         return 2
     except VerifyError as exc:
         sys.stderr.write(f"error: {one_line(exc)}\n")

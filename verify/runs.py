@@ -16,7 +16,7 @@ import proofs  # noqa: F401 -- the paper's claims register with verify.claims
 from verify import claims as _claims
 from verify.core import progress
 from verify.core.threads import with_limited_blas
-from verify.core.errors import InputError
+from verify.core.errors import InputError, api_names
 from verify.claims.workspace import Selection, Workspace, default_cases
 
 __all__ = ["load_model", "load_graph", "distinct_graphs", "selection", "run", "RunResult",
@@ -28,6 +28,7 @@ __all__ = ["load_model", "load_graph", "distinct_graphs", "selection", "run", "R
 #: The graphs of the default selection: the paper's two cases.
 DEFAULT_GRAPHS = ("paper-N3", "paper-N20")
 
+@api_names
 def load_model(spec="paper", m=None):
     """An agent model from a name, a file, an AgentModel or a python-control StateSpace.
 
@@ -60,6 +61,7 @@ def load_model(spec="paper", m=None):
     return _load(spec)
 
 
+@api_names
 def load_graph(spec):
     """A graph from a name or family (``paper-N3``, ``ring:5``), a file, a Graph or a
     networkx graph (a DiGraph edge (j, i) means a_ij).
@@ -147,6 +149,7 @@ def distinct_graphs(graphs, specs):
 
 
 
+@api_names
 def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, seed=0):
     """The selection a command runs on (the shared flags of the command line).
 
@@ -283,6 +286,7 @@ class RunResult:
                 f"{figs}</div>")
 
 
+@api_names
 @with_limited_blas
 def run(sel=None, *, on_result=None, quiet=True, command=None, **kwargs):
     """Run the claims of a selection.

@@ -2,7 +2,13 @@
 
 Every error the toolkit raises on purpose derives from :class:`VerifyError`, so the command
 line can turn it into one line on standard error and an exit code, never a traceback.
+
+An :class:`InputError` names its field: the lower layers name the command-line flag of what
+they parse (``--rho``); the Python interface renames it to its parameter (``rho``) with
+:func:`api_names`, and the command line names the flag again.
 """
+
+import functools
 
 
 class VerifyError(Exception):
@@ -34,3 +40,26 @@ class ProofLimit(VerifyError):
     """A proof in ball arithmetic cannot be completed at this precision (a matrix not proved
     invertible, eigenvalues not isolated, data that are not finite): not proved, never a
     decision either way."""
+
+
+#: The Python interface's parameter for a command-line flag whose name differs (else the flag
+#: without its dashes: ``--rho`` is ``rho``).
+PARAMETER_OF_FLAG = {"--graph": "graphs", "--protocol": "protocols"}
+
+
+def api_names(function):
+    """Decorator for the Python interface: an :class:`InputError` raised inside that names a
+    command-line flag (``--rho: ...``) names the function's parameter instead (``rho: ...``)."""
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except InputError as exc:
+            field = exc.field
+            if not (isinstance(field, str) and field.startswith("--")):
+                raise
+            renamed = InputError(PARAMETER_OF_FLAG.get(field, field[2:]), exc.expected)
+            raise renamed.with_traceback(exc.__traceback__) from None
+
+    return wrapper

@@ -1,0 +1,98 @@
+"""Edge inputs that once ended in exit 4 or a traceback (issue 21): unwritable output paths,
+design targets that overflow, model entries float64 cannot carry through the Riccati solve,
+Ctrl-C, duplicate rho, the API's error names, the CSV's node count and the families'
+directions."""
+
+import os
+
+import control
+import numpy as np
+import pytest
+
+import verify
+from verify import api, cli
+from verify.core.errors import InputError
+from verify.systems.graph import Graph
+from verify.systems.graph_families import builtin_graph
+from verify.systems.model import AgentModel
+
+PAPER = {"name": "p", "A": [[0, 1, 0], [0, 0, 1], [0, 0, 0]], "B": [[0], [0], [1]],
+         "C": [[1, 0, 0]], "E": [[0], [0], [1]]}
+FAST = ["--graph", "paper-N3", "--rho", "4", "--claims", "cond.stabilizable"]
+LINUX = pytest.mark.skipif(not os.path.isdir("/proc/self") or not os.path.isdir("/sys/kernel"),
+                           reason="needs Linux /proc and /sys")
+
+
+def run_main(argv, capsys):
+    code = cli.main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def one_line(err, start):
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(start), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Fail the test if any computation starts."""
+    def boom(*a, **k):
+        raise AssertionError("computation started before the output path was checked")
+
+    monkeypatch.setattr(cli, "selection_from", boom)
+    monkeypatch.setattr(cli.claims, "run_claims", boom)
+    monkeypatch.setattr(api, "run", boom)
+    monkeypatch.setattr("verify.sweep.run_sweep", boom)
+
+
+@pytest.fixture
+def no_claims(monkeypatch):
+    """Fail the test if a claim, a norm, a design or a sweep task is computed."""
+    def boom(*a, **k):
+        raise AssertionError("computation started before the input was checked")
+
+    for target in ("verify.claims.run_claims", "verify.claims.records.norms_record",
+                   "verify.design.design", "verify.sweep.run_sweep"):
+        monkeypatch.setattr(target, boom)
+
+
+# ----------------------------------------------------------------------------- API names
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda: verify.selection(rho="abc"), "rho"),
+    (lambda: verify.selection(rho=[-1]), "rho"),
+    (lambda: verify.selection(delta="zero"), "delta"),
+    (lambda: verify.selection(graphs=["paper-N3", "paper-N3"]), "graphs"),
+    (lambda: verify.run(rho="nan"), "rho"),
+    (lambda: verify.compute_norms(delta=-1.0), "delta"),
+    (lambda: verify.design_for_target(-1), "gamma"),
+    (lambda: verify.design_for_target("x", graphs=["paper-N3"]), "gamma"),
+    (lambda: verify.make_report(out=""), "out"),
+    (lambda: verify.run_sweep(db="x.sqlite", workers=0), "workers"),
+    (lambda: verify.run_sweep(db="x.sqlite", N="4,x"), "N"),
+    (lambda: verify.run_sweep(db="x.sqlite", families="tree"), "families"),
+    (lambda: verify.run_sweep(db="x.sqlite", rho="-2"), "rho"),
+    (lambda: verify.reproduce_baseline("/nonexistent/b.json"), "baseline"),
+])
+def test_api_errors_name_the_parameter_not_the_flag(call, field, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InputError) as exc:
+        call()
+    assert exc.value.field == field and str(exc.value).startswith(f"{field}: "), str(exc.value)
+    assert "--" not in exc.value.field
+    assert not (tmp_path / "x.sqlite").exists()
+
+
+def test_cli_errors_name_the_flag(capsys):
+    code, _, err = run_main(["run", "--graph", "no-such-graph"], capsys)
+    assert code == 2
+    one_line(err, "error: --graph: unknown graph 'no-such-graph'")
+    code, _, err = run_main(["run", "--model", "no-such-model"], capsys)
+    assert code == 2
+    one_line(err, "error: --model: unknown model 'no-such-model'")
+
+
