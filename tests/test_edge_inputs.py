@@ -59,6 +59,63 @@ def no_claims(monkeypatch):
         monkeypatch.setattr(target, boom)
 
 
+# ----------------------------------------------------------------------------- output paths
+
+
+@LINUX
+@pytest.mark.parametrize("target", ["/proc/nope", "/sys/nope/x", "/proc/self/nope/deeper"])
+def test_report_out_unwritable_is_refused_before_any_work(target, no_work, capsys):
+    code, _, err = run_main(["report", *FAST, "--out", target], capsys)
+    assert code == 2
+    one_line(err, f"error: --out: cannot write to {target!r} (")
+
+
+def test_report_out_under_a_regular_file(tmp_path, no_work, capsys):
+    plain = tmp_path / "plain"
+    plain.write_text("x")
+    code, _, err = run_main(["report", *FAST, "--out", str(plain / "r")], capsys)
+    assert code == 2
+    line = one_line(err, f"error: --out: cannot write to {str(plain / 'r')!r} (")
+    assert "not a directory" in line and plain.read_text() == "x"
+
+
+@LINUX
+@pytest.mark.parametrize("flag", ["--out", "--db"])
+def test_sweep_paths_unwritable_are_refused_before_any_task(tmp_path, flag, no_work, capsys):
+    args = {"--out": "/proc/nope", "--db": str(tmp_path / "s.sqlite")}
+    args[flag] = "/sys/nope/x" if flag == "--db" else "/proc/nope"
+    code, _, err = run_main(["sweep", "--families", "path", "--N", "4", "--rho", "4",
+                             "--db", args["--db"], "--out", args["--out"]], capsys)
+    assert code == 2
+    one_line(err, f"error: {flag}: cannot write to {args[flag]!r} (")
+    assert list(tmp_path.iterdir()) == []
+
+
+@LINUX
+def test_make_report_names_the_parameter(monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("the run started before out was checked")
+
+    monkeypatch.setattr(api, "run", boom)
+    for target in ("/proc/nope", "/sys/nope/x"):
+        with pytest.raises(InputError) as exc:
+            verify.make_report(out=target)
+        assert exc.value.field == "out"
+        assert str(exc.value).startswith(f"out: cannot write to {target!r} (")
+
+
+def test_an_interrupted_sweep_folder_leaves_no_staging_folder(tmp_path, monkeypatch):
+    from verify.report import sweep_report
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep_report, "h2_figures", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        sweep_report.write_sweep_dir(tmp_path / "out", [], [])
+    assert list(tmp_path.iterdir()) == []
+
+
 # ----------------------------------------------------------------------------- API names
 
 

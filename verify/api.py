@@ -478,6 +478,11 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
                                         _sweep.DEFAULT_CLAIMS))
     if not isinstance(workers, int) or workers < 1:
         raise InputError("--workers", f"expected an integer >= 1, got {workers!r}")
+    from verify.report import check_output_path
+
+    if str(db).strip() == "-":
+        raise InputError("--db", "expected a file path ('-' cannot hold the checkpoint)")
+    check_output_path(db, "--db")
     if out is not None:
         from verify.report.report_folder import check_report_dir
 

@@ -49,16 +49,30 @@ def check_output_path(path, flag="--json"):
         raise InputError(flag, f"expected a file path, got the directory {text!r}")
     if p.exists() and not p.is_file():
         if not os.access(p, os.W_OK):
-            raise InputError(flag, f"cannot write to {text!r}: permission denied")
+            raise InputError(flag, f"cannot write to {text!r} (permission denied)")
         return  # a device or a pipe (e.g. /dev/null): written directly
-    folder = nearest_existing_folder(p)
+    probe_folder(p, text, flag)
+
+
+def probe_folder(path, text, flag):
+    """Refuse ``path`` when no file can be created where it would go: the nearest existing
+    folder on its way is a regular file, or a temporary file cannot be made in it (``/proc``,
+    ``/sys``, a read-only mount, missing permissions). The probe is removed at once.
+
+    Raises
+    ------
+    InputError
+        ``<flag>: cannot write to '<path>' (<why>)``.
+    """
+    folder = nearest_existing_folder(path)
     if not folder.is_dir():
-        raise InputError(flag, f"cannot create {text!r}: {str(folder)!r} is not a directory")
+        raise InputError(flag, f"cannot write to {text!r} ({str(folder)!r} is not a "
+                         "directory)")
     try:
         fd, probe = tempfile.mkstemp(prefix=".verify-probe-", suffix=".tmp", dir=folder)
     except OSError as exc:
-        raise InputError(flag, f"cannot write in {str(folder)!r}: "
-                         f"{exc.strerror or type(exc).__name__}") from None
+        raise InputError(flag, f"cannot write to {text!r} (cannot write in {str(folder)!r}: "
+                         f"{exc.strerror or type(exc).__name__})") from None
     os.close(fd)
     Path(probe).unlink(missing_ok=True)
 

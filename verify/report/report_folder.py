@@ -9,7 +9,7 @@ import tempfile
 from pathlib import Path
 
 from verify.core.errors import InputError
-from verify.report import nearest_existing_folder, readable_mode, to_json
+from verify.report import probe_folder, readable_mode, to_json
 from verify.report.report_doc import MARKER, REPORT_FILES, markdown
 from verify.report.report_html import html_page, latex_table
 
@@ -28,8 +28,8 @@ def check_report_dir(path):
     InputError
         ``--out: ...`` saying what is wrong.
     """
-    text = os.fspath(path)
-    if not str(text).strip():
+    text = str(os.fspath(path))
+    if not text.strip():
         raise InputError("--out", "expected a folder path, got ''")
     p = Path(text)
     if p.exists() and not p.is_dir():
@@ -45,9 +45,9 @@ def check_report_dir(path):
                              f"written by verify ({len(extra)} such file(s)); move them "
                              "away, or give another folder (a report replaces its folder "
                              "as a whole)")
-    parent = nearest_existing_folder(p)
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError("--out", f"cannot create a folder in {str(parent)!r}")
+    # the report is staged beside its place and renamed into it: a file must be creatable
+    # there (root passes os.access on /proc and /sys, so a probe decides)
+    probe_folder(p, text, "--out")
 
 
 def _files_not_written_by_verify(folder):

@@ -184,13 +184,20 @@ def write_sweep_dir(path, rows, tasks, patterns=None):
     from verify.report.report_folder import staging_dir, swap_folder
 
     stage = staging_dir(path)
-    figdir = stage / "figures"
-    figdir.mkdir()
-    figures = h2_figures(rows, figdir)
-    (stage / "sweep.md").write_text(markdown(rows, tasks, figures, patterns), encoding="utf-8")
-    (stage / "sweep.json").write_text(to_json({"schema": "verify.sweep/1", "tasks": tasks,
-                                               "rows": rows,
-                                               "summary": summary_rows(rows, patterns)}),
-                                      encoding="utf-8")
-    return swap_folder(stage, path, "verify sweep")
+    try:
+        figdir = stage / "figures"
+        figdir.mkdir()
+        figures = h2_figures(rows, figdir)
+        (stage / "sweep.md").write_text(markdown(rows, tasks, figures, patterns),
+                                        encoding="utf-8")
+        (stage / "sweep.json").write_text(to_json({"schema": "verify.sweep/1", "tasks": tasks,
+                                                   "rows": rows,
+                                                   "summary": summary_rows(rows, patterns)}),
+                                          encoding="utf-8")
+        return swap_folder(stage, path, "verify sweep")
+    except BaseException:  # interrupted or failed: no staging folder is left behind
+        import shutil
+
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
 
