@@ -116,6 +116,26 @@ def test_an_interrupted_sweep_folder_leaves_no_staging_folder(tmp_path, monkeypa
     assert list(tmp_path.iterdir()) == []
 
 
+# ----------------------------------------------------------------------------- design targets
+
+
+@pytest.mark.parametrize("gamma", ["1e-300", "5e-324"])
+def test_design_target_that_overflows_is_answered(gamma, capsys):
+    code, out, err = run_main(["design", "--gamma", gamma, "--graph", "paper-N3",
+                               "--protocol", "full"], capsys)
+    assert code == 0, err
+    assert "internal error" not in out + err and err == ""
+    assert f"H2 >= G = {float(gamma):g} at every grid point up to the cap rho = 1e+08" in out
+
+
+def test_design_result_of_an_overflowing_target_is_infinite_not_an_error():
+    d = verify.design_for_target(1e-300, graphs=["paper-N3"], protocols=("full",))
+    for r in d.results:
+        assert r.rho_true is None and r.rho_corrected == np.inf
+        assert any("not evaluated" in n for n in r.notes)
+    assert d.to_dict()["results"][0]["rho_corrected"] == "inf"
+
+
 # ----------------------------------------------------------------------------- API names
 
 

@@ -290,7 +290,10 @@ def _bounds_part(ws, res, graph, gamma, delta):
     thm = "Theorem 1" if protocol == "full" else "Theorem 2"
     res.paper_constant = {name: const[name], cname: const[cname]}
     res.rho_paper = max(RHO_MIN, const[name] / gamma)
-    res.rho_corrected = max(RHO_MIN, (const[cname] / gamma) ** 2)
+    # a product, not ** 2: a tiny G (1e-300) gives rho = inf (beyond float64, so not
+    # evaluated) instead of an OverflowError
+    ratio = const[cname] / gamma
+    res.rho_corrected = max(RHO_MIN, ratio * ratio)
     res.h2_at_rho_paper, res.paper_meets_target, note = _prescribed(
         ws, protocol, graph, output, gamma, res.rho_paper, delta)
     res.notes.append(f"paper ({thm}: H2 < {name} / rho): rho_paper = max(1, {name} / G) = "
