@@ -136,6 +136,64 @@ def test_design_result_of_an_overflowing_target_is_infinite_not_an_error():
     assert d.to_dict()["results"][0]["rho_corrected"] == "inf"
 
 
+# ----------------------------------------------------------------------------- Ctrl-C
+
+
+def _interrupt(*a, **k):
+    raise KeyboardInterrupt
+
+
+BASELINE = os.path.join(os.path.dirname(__file__), "baselines", "ci.json")
+
+
+@pytest.mark.parametrize("argv, target", [
+    (["run", *FAST], "verify.claims.run_claims"),
+    (["run", *FAST, "--json", "{tmp}/r.json"], "verify.claims.run_claims"),
+    (["report", *FAST, "--out", "{tmp}/rep", "--gamma", "none"], "verify.api.build_content"),
+    (["report", *FAST, "--out", "{tmp}/rep"], "verify.claims.run_claims"),
+    (["norms", "--graph", "paper-N3", "--rho", "4", "--json", "{tmp}/n.json"],
+     "verify.claims.records.norms_record"),
+    (["design", "--gamma", "0.1", "--graph", "paper-N3", "--json", "{tmp}/d.json"],
+     "verify.design.design"),
+    (["reproduce", "--baseline", BASELINE, "--json", "{tmp}/r.json"],
+     "verify.report.reproduce.reproduce"),
+    (["sweep", "--db", "{tmp}/s.sqlite", "--families", "path", "--N", "4", "--rho", "4",
+      "--out", "{tmp}/sw"], "verify.sweep.run_task"),
+    (["list"], "verify.claims.select"),
+])
+def test_ctrl_c_is_one_line_and_exit_130(argv, target, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(target, _interrupt)
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    code, _, err = run_main(argv, capsys)
+    assert code == 130
+    one_line(err, "interrupted")
+    # nothing half-written: no output file, no staging folder or temporary file
+    left = sorted(p.name for p in tmp_path.iterdir())
+    assert left in ([], ["s.sqlite"]), left
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
+def test_sigint_during_a_real_run_is_one_line_and_exit_130(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    target = tmp_path / "r.json"
+    proc = subprocess.Popen([sys.executable, "-m", "verify", "run", "--graph", "paper-N20",
+                             "--json", str(target)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        proc.stdout.readline()  # the table's header: the claims are running
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and err == "interrupted\n", err
+    assert list(tmp_path.iterdir()) == []
+
+
 # ----------------------------------------------------------------------------- API names
 
 

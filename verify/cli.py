@@ -8,7 +8,8 @@ one line ``error: internal error: <Type>: <message>``); 2 bad input or usage, as
 re-run matches the baseline, 1 it differs, 2 bad input. design -- 0 done (the table says
 where a target is not met), 2 bad input. sweep -- 0 completed (the verdicts are in its
 rows), 2 bad input, 4 a task failed inside the toolkit (named in the output; the other tasks
-are recorded). Output paths are checked before any work.
+are recorded). Output paths are checked before any work. Ctrl-C: one line ``interrupted``,
+exit 130, nothing half-written, in every command.
 
 Every command is a thin layer over :mod:`verify.api`.
 """
@@ -331,9 +332,9 @@ def cmd_sweep(args, out):
     try:
         result = _sweep(api, args)
     except KeyboardInterrupt:
-        sys.stderr.write(f"error: interrupted: the tasks finished so far are in {args.db}; "
+        sys.stderr.write(f"interrupted: the tasks finished so far are in {args.db}; "
                          "the same command resumes\n")
-        return 130
+        return EXIT_INTERRUPTED
     out.write(f"{result.counts['planned']} task(s): {result.counts['ran']} run now, "
               f"{result.counts['skipped']} done before (from {args.db})"
               + (f", {result.counts['failed']} failed" if result.counts["failed"] else "")
@@ -386,9 +387,16 @@ def _as_flag(exc, command):
     return InputError(flag, exc.expected) if flag in flags else exc
 
 
+#: The exit code of an interrupted command (128 + SIGINT, as a shell reports Ctrl-C).
+EXIT_INTERRUPTED = 130
+
+
 def main(argv=None, out=None):
-    """Run the command line; returns the exit code (never raises, but for
-    KeyboardInterrupt and SystemExit)."""
+    """Run the command line; returns the exit code (never raises, but for SystemExit).
+
+    Ctrl-C (KeyboardInterrupt) prints one line ``interrupted`` and returns 130; every file
+    is written through a temporary file or folder and a rename, so nothing half-written is
+    left (a sweep's checkpoint keeps the tasks that finished, to resume from)."""
     out = out or sys.stdout
     command = None
     try:
@@ -405,6 +413,9 @@ def main(argv=None, out=None):
         certify_enabled()        # a bad VERIFY_CERTIFY is bad input, before any work
         with limited_blas():
             return COMMANDS[args.command](args, out)
+    except KeyboardInterrupt:
+        sys.stderr.write("interrupted\n")
+        return EXIT_INTERRUPTED
     except InputError as exc:
         sys.stderr.write(f"error: {one_line(_as_flag(exc, command))}\n")
         return 2
