@@ -194,6 +194,27 @@ def test_sigint_during_a_real_run_is_one_line_and_exit_130(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+# ----------------------------------------------------------------------------- duplicate rho
+
+
+@pytest.mark.parametrize("argv", [["run", "--graph", "paper-N3", "--rho", "4,4"],
+                                  ["norms", "--rho", "4,10,4.0"],
+                                  ["design", "--gamma", "1", "--rho", "4,4"],
+                                  ["sweep", "--db", "{tmp}/s.sqlite", "--rho", "10,1e1"]])
+def test_duplicate_rho_is_refused(argv, tmp_path, capsys, no_claims):
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    code, _, err = run_main(argv, capsys)
+    assert code == 2
+    assert "twice" in one_line(err, "error: --rho: ")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_duplicate_rho_in_the_api_names_the_parameter():
+    with pytest.raises(InputError) as exc:
+        verify.selection(rho=[4, 4.0])
+    assert exc.value.field == "rho" and "twice" in str(exc.value)
+
+
 # ----------------------------------------------------------------------------- API names
 
 

@@ -104,8 +104,10 @@ def certify_enabled():
 
 
 def parse_rho_list(text):
-    """'4,6,10' -> [4.0, 6.0, 10.0]; refuses anything but finite numbers > 0."""
-    values = []
+    """'4,6,10' -> [4.0, 6.0, 10.0]; refuses anything but distinct finite numbers > 0 (a
+    duplicate, '4,4' or '10,1e1', is refused rather than merged: it is a typo more often than
+    not, and a case run twice would be counted twice)."""
+    values, given = [], {}
     for part in str(text).split(","):
         part = part.strip()
         try:
@@ -118,6 +120,10 @@ def parse_rho_list(text):
             raise InputError("--rho", f"expected numbers from {RHO_RANGE[0]:g} to "
                              f"{RHO_RANGE[1]:g} (rho^2 and the loops' entries must stay "
                              f"finite in float64), got {part!r}")
+        if v in given:
+            raise InputError("--rho", f"expected distinct numbers, got {v:g} twice "
+                             f"({given[v]!r} and {part!r})")
+        given[v] = part
         values.append(v)
     if not values:
         raise InputError("--rho", "expected at least one number")
