@@ -252,3 +252,25 @@ def test_cli_errors_name_the_flag(capsys):
     one_line(err, "error: --model: unknown model 'no-such-model'")
 
 
+# ----------------------------------------------------------------------------- m and exports
+
+
+def test_m_on_a_one_input_statespace_says_what_to_do():
+    ss = control.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0)
+    with pytest.raises(InputError) as exc:
+        verify.load_model(ss, m=3)
+    text = str(exc.value)
+    assert exc.value.field == "m" and "<= 0" not in text
+    assert "1 input" in text and "m=None" in text
+
+
+def test_model_graph_and_result_types_are_exported():
+    from verify.systems.model import AgentModel as M
+
+    assert verify.AgentModel is M and verify.Graph is Graph
+    for name in ("AgentModel", "Graph", "RunResult", "NormsResult", "DesignReport",
+                 "ReportResult", "ReproduceResult", "SweepResult", "Selection"):
+        assert name in verify.__all__ and name in dir(verify)
+        assert getattr(verify, name) is getattr(api, name)
+
+

@@ -8,8 +8,10 @@ The Python interface (:mod:`verify.api`) is available from the package itself::
     verify.make_report(run, out="report")
 
 ``load_model``, ``load_graph``, ``selection``, ``run``, ``compute_norms``,
-``design_for_target``, ``make_report``, ``reproduce_baseline`` and ``run_sweep`` are imported
-on first use,
+``design_for_target``, ``make_report``, ``reproduce_baseline`` and ``run_sweep``, the input
+types ``AgentModel``, ``Graph``, ``Selection`` and the result types (``RunResult``,
+``NormsResult``, ``DesignReport``, ``ReportResult``, ``ReproduceResult``, ``SweepResult``)
+are imported on first use,
 so that ``import verify`` stays light. (They are not called ``norms``, ``report``, ...:
 those are the modules doing the work, and a package attribute cannot share a submodule's
 name.)
@@ -19,7 +21,8 @@ from verify.core.version import __version__
 
 _API = ("load_model", "load_graph", "selection", "run", "compute_norms", "design_for_target",
         "make_report", "reproduce_baseline", "run_sweep", "RunResult", "NormsResult",
-        "DesignReport", "ReportResult", "ReproduceResult", "SweepResult")
+        "DesignReport", "ReportResult", "ReproduceResult", "SweepResult", "AgentModel", "Graph",
+        "Selection")
 __all__ = ["__version__", *_API]
 
 

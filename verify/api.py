@@ -22,6 +22,8 @@ from verify.core import progress
 from verify.core.threads import with_limited_blas
 from verify.core.errors import InputError, api_names
 from verify.claims.workspace import Selection, Workspace
+from verify.systems.graph import Graph
+from verify.systems.model import AgentModel
 # the selection and the run, exposed here with the other commands' functions
 from verify.runs import (DEFAULT_GRAPHS, RunResult, _as_selection, _claim_patterns,  # noqa: F401
                          _rho_list, distinct_graphs, load_graph, load_model, run, selection)
@@ -29,7 +31,7 @@ from verify.runs import (DEFAULT_GRAPHS, RunResult, _as_selection, _claim_patter
 __all__ = ["load_model", "load_graph", "distinct_graphs", "selection", "parse_gammas", "run",
            "compute_norms", "design_for_target", "make_report", "reproduce_baseline", "RunResult",
            "NormsResult", "DesignReport", "ReportResult", "ReproduceResult", "run_sweep",
-           "SweepResult"]
+           "SweepResult", "AgentModel", "Graph", "Selection"]
 
 # The names differ from the modules verify.numerics.norms, verify.design, verify.report and
 # verify.report.reproduce on purpose: a package attribute and a submodule cannot share a name.

@@ -477,6 +477,10 @@ class AgentModel:
         if sys.isdtime(strict=True):
             raise InputError("model", f"expected a continuous-time system, got dt = {sys.dt!r}")
         inputs = sys.B.shape[1]
+        if m is not None and inputs < 2:
+            raise InputError("m", f"the system has {inputs} input, which cannot be split into "
+                             f"u and w: give m=None (every input is u, and E = B), got "
+                             f"{_show(m)}")
         if m is not None and (isinstance(m, bool) or not isinstance(m, numbers.Integral)
                               or not 1 <= m < inputs):
             raise InputError("m", f"expected an integer 1 <= m <= {inputs - 1} (the first m of "
