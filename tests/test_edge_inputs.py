@@ -136,6 +136,66 @@ def test_design_result_of_an_overflowing_target_is_infinite_not_an_error():
     assert d.to_dict()["results"][0]["rho_corrected"] == "inf"
 
 
+# ----------------------------------------------------------------------------- model range
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("A", 1e300, "entries up to 1e+300 exceed"),
+    ("B", -1e17, "entries up to 1e+17 exceed"),
+    ("E", 1e-200, "nonzero entries down to 1e-200"),
+    ("C", 5e-324, "nonzero entries down to 4.94066e-324")])
+def test_model_entries_float64_cannot_carry_are_refused(key, value, words):
+    data = dict(PAPER)
+    data[key] = [[value if k == 0 else x for k, x in enumerate(row)] for row in data[key]]
+    with pytest.raises(InputError) as exc:
+        AgentModel.from_dict(data)
+    assert exc.value.field == f"model.{key}" and words in str(exc.value)
+    assert "row 1, column 1" in str(exc.value)
+
+
+def test_model_entries_at_the_limits_are_accepted():
+    from verify.systems.model_range import ENTRY_MAX, ENTRY_MIN
+
+    data = dict(PAPER, A=[[0, ENTRY_MAX, 0], [0, 0, -ENTRY_MIN], [0, 0, 0]])
+    assert AgentModel.from_dict(data).A[0, 1] == ENTRY_MAX
+
+
+def test_model_file_with_a_huge_entry_is_one_line_exit_2(tmp_path, capsys):
+    path = tmp_path / "big.toml"
+    path.write_text('name = "big"\nA = [[0, 1e300, 0], [0, 0, 1], [0, 0, 0]]\n'
+                    'B = [[0], [0], [1]]\nC = [[1, 0, 0]]\nE = [[0], [0], [1]]\n')
+    code, out, err = run_main(["run", "--model", str(path), "--graph", "paper-N3", "--rho",
+                               "4"], capsys)
+    assert code == 2 and out == ""
+    one_line(err, f"error: model file {path}: A: entries up to 1e+300 exceed")
+
+
+def test_statespace_with_a_huge_entry_is_refused():
+    ss = control.ss([[0, 1e300], [0, 0]], [[0], [1]], [[1, 0]], 0)
+    with pytest.raises(InputError, match="exceed"):
+        verify.load_model(ss)
+
+
+@pytest.mark.parametrize("key", ["A", "E"])
+def test_a_model_at_the_upper_limit_runs_without_internal_error(key):
+    """Inside the range the claims may be inconclusive (the unit weight is near the rounding),
+    never an internal error, and no numpy warning reaches the table (E = 4.5e15 overflowed
+    the Monte Carlo's block exponential)."""
+    import warnings
+
+    from verify.systems.model_range import ENTRY_MAX
+
+    data = dict(PAPER, A=[[0, ENTRY_MAX, 0], [0, 0, 1], [0, 0, 0]]) if key == "A" else dict(
+        PAPER, E=[[0], [0], [ENTRY_MAX]])
+    model = AgentModel.from_dict(data)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run = verify.run(model=model, graphs=["paper-N3"], rho=[4],
+                         claims="are.P,thm1.sync,thm1.hurwitz_T2,stoch.rms_equals_h2")
+    assert run.exit_code != 4
+    assert not any("internal error" in r.reason for r in run.results)
+
+
 # ----------------------------------------------------------------------------- Ctrl-C
 
 

@@ -25,6 +25,7 @@ from verify.core.errors import InputError
 from verify.systems.model import (BUILTIN_MODEL_NAMES, MODEL_FILE_SUFFIXES, AgentModel,
                                   builtin_model)
 from verify.systems.model_io import load_model
+from verify.systems.model_range import ENTRY_MAX, ENTRY_MIN
 
 DATA = Path(__file__).parent / "data" / "models"
 PAPER = dict(A=[[0, 1, 0], [0, 0, 1], [0, 0, 0]], B=[[0], [0], [1]], C=[[1, 0, 0]],
@@ -664,7 +665,13 @@ def test_fuzz_from_dict(data):
         assert isinstance(model, AgentModel)
 
 
-FINITE = st.floats(allow_nan=False, allow_infinity=False)
+# every finite float64 the model accepts: |x| <= 1/eps, and 0 or |x| >= 1e-150
+# (verify.systems.model_range; the entries outside are refused, tested below)
+FINITE = st.floats(min_value=-ENTRY_MAX, max_value=ENTRY_MAX).map(
+    lambda x: 0.0 if abs(x) < ENTRY_MIN else x)
+OUT_OF_RANGE = (st.floats(min_value=ENTRY_MAX, exclude_min=True, allow_infinity=False)
+                | st.floats(min_value=0.0, max_value=ENTRY_MIN, exclude_min=True,
+                            exclude_max=True))
 
 
 @st.composite
@@ -683,6 +690,15 @@ def test_valid_dicts_round_trip(data):
     assert (model.n, model.m, model.p, model.w) == (len(data["A"]), len(data["B"][0]),
                                                     len(data["C"]), len(data["E"][0]))
     assert AgentModel.from_dict(json.loads(json.dumps(model.to_dict()))) == model
+
+
+@settings(max_examples=100, deadline=None)
+@given(random_models(), st.sampled_from("ABCE"), OUT_OF_RANGE, st.booleans())
+def test_entries_outside_the_range_are_refused_naming_the_matrix(data, key, size, negative):
+    data[key][0][0] = -size if negative else size
+    with pytest.raises(InputError) as info:
+        AgentModel.from_dict(data)
+    assert info.value.field == f"model.{key}" and "row 1, column 1" in str(info.value)
 
 
 def _valid_bytes(suffix, tmp):

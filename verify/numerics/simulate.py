@@ -281,11 +281,18 @@ def discretize(A, B, h, intensity=1.0):
     h, q = _positive("h", h), _positive("intensity", intensity)
     normA = float(np.linalg.norm(A, 1))
     k = max(0, int(np.ceil(np.log2(normA * h / VAN_LOAN_NORM)))) if normA > 0 else 0
-    Phi, Q = _van_loan(A, q * (B @ B.T), h / 2.0**k)
+    # Q_h is linear in q BB': a large one (E of 1e15) is scaled to norm <= 1 by a power of
+    # two (exact) and the scale put back at the end, so that the block exponential does not
+    # overflow on the way
+    BBt = q * (B @ B.T)
+    normS = float(np.linalg.norm(BBt, 1))
+    scale = 2.0 ** int(np.ceil(np.log2(normS))) if normS > 1 else 1.0
+    Phi, Q = _van_loan(A, BBt / scale, h / 2.0**k)
     for _ in range(k):
         # exact: x over 2s is Phi_s (Phi_s x + xi_1) + xi_2, xi_1, xi_2 independent
         Q = Q + Phi @ Q @ Phi.T
         Phi = Phi @ Phi
+    Q = Q * scale
     if not (np.isfinite(Phi).all() and np.isfinite(Q).all()):
         raise UntrustworthyError(f"exact discretization at h = {h:g}: Phi or Q_h not finite")
     checks = _covariance_checks(Phi, Q, k)

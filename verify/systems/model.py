@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from verify.core.errors import InputError
+from verify.systems.model_range import check_range
 
 __all__ = [
     "AgentModel",
@@ -264,6 +265,8 @@ def _validated(name: Any, A: Any, B: Any, C: Any, E: Any,
     C = _matrix(C, _field(origin, "C"))
     E = _matrix(E, _field(origin, "E"))
     _shapes(A, B, C, E, origin)
+    for key, matrix in zip("ABCE", (A, B, C, E)):
+        check_range(matrix, _field(origin, key))  # what float64 carries (model_range)
     return name, A, B, C, E
 
 
