@@ -485,6 +485,7 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
     if str(db).strip() == "-":
         raise InputError("--db", "expected a file path ('-' cannot hold the checkpoint)")
     check_output_path(db, "--db")
+    _sweep.check_db(db)
     if out is not None:
         from verify.report.report_folder import check_report_dir
 

@@ -209,6 +209,26 @@ def _task_rows(task):
     return rows
 
 
+#: The first bytes of every SQLite 3 database file.
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def check_db(path):
+    """Refuse, before any task, an existing non-empty ``--db`` that is not an SQLite file
+    (SQLite itself would take a file of under 100 bytes for an empty database and overwrite
+    it); a new path is created only when the sweep starts."""
+    if not os.path.isfile(path) or os.path.getsize(path) == 0:
+        return
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(SQLITE_MAGIC))
+    except OSError as exc:
+        raise InputError("--db", f"cannot read {str(path)!r}: {exc.strerror}") from None
+    if head != SQLITE_MAGIC:
+        raise InputError("--db", f"expected a sweep SQLite file (new or from an earlier "
+                                 f"sweep), got {str(path)!r}, which is not an SQLite file")
+
+
 class SweepStore:
     """The SQLite checkpoint of a sweep (the main process is its only writer)."""
 
