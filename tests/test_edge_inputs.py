@@ -334,3 +334,30 @@ def test_model_graph_and_result_types_are_exported():
         assert getattr(verify, name) is getattr(api, name)
 
 
+# ----------------------------------------------------------------------------- graphs
+
+
+def test_csv_with_isolated_nodes_takes_n_from_the_comment(tmp_path):
+    path = tmp_path / "g.csv"
+    path.write_text("# N = 5\n1,2\n2,3\n")
+    g = verify.load_graph(str(path))
+    assert g.N == 5  # nodes 4 and 5 hear no one and are heard by no one
+    path.write_text("1,2\n2,3\n")
+    assert verify.load_graph(str(path)).N == 3  # without it: the largest node id
+    path.write_text("1,4\n")
+    assert verify.load_graph(str(path)).N == 4  # nodes 2 and 3 isolated, N still 4
+    path.write_text("# N = 3\n1,4\n")
+    with pytest.raises(InputError, match="line 2"):
+        verify.load_graph(str(path))
+
+
+def _edges(spec):
+    """(i, j) with a_ij > 0, 1-based: agent i hears agent j."""
+    A = np.asarray(builtin_graph(spec).adjacency())
+    return sorted((int(i) + 1, int(j) + 1) for i, j in zip(*np.nonzero(A)))
+
+
+def test_family_edge_directions_are_as_the_readme_says():
+    assert _edges("path:4") == [(2, 1), (3, 2), (4, 3)]
+    assert _edges("ring:4") == [(1, 4), (2, 1), (3, 2), (4, 3)]
+    assert _edges("star:4") == [(2, 1), (3, 1), (4, 1)]
