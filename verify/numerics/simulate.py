@@ -281,12 +281,12 @@ def discretize(A, B, h, intensity=1.0):
     h, q = _positive("h", h), _positive("intensity", intensity)
     normA = float(np.linalg.norm(A, 1))
     k = max(0, int(np.ceil(np.log2(normA * h / VAN_LOAN_NORM)))) if normA > 0 else 0
-    # Q_h is linear in q BB': a large one (E of 1e15) is scaled to norm <= 1 by a power of
-    # two (exact) and the scale put back at the end, so that the block exponential does not
-    # overflow on the way
+    # Q_h is linear in q BB': a huge one (E of 4.5e15, BB' of 2e31) is scaled to norm <= 1 by
+    # a power of two (exact) and the scale put back at the end, so that the block exponential
+    # does not overflow on the way; below 2^52 nothing changes (the same rounding as always)
     BBt = q * (B @ B.T)
     normS = float(np.linalg.norm(BBt, 1))
-    scale = 2.0 ** int(np.ceil(np.log2(normS))) if normS > 1 else 1.0
+    scale = 2.0 ** int(np.ceil(np.log2(normS))) if normS > 2.0**52 else 1.0
     Phi, Q = _van_loan(A, BBt / scale, h / 2.0**k)
     for _ in range(k):
         # exact: x over 2s is Phi_s (Phi_s x + xi_1) + xi_2, xi_1, xi_2 independent
