@@ -20,8 +20,10 @@ from pathlib import Path
 
 from verify.core import progress
 from verify.core.threads import with_limited_blas
-from verify.core.errors import InputError
+from verify.core.errors import InputError, api_names
 from verify.claims.workspace import Selection, Workspace
+from verify.systems.graph import Graph
+from verify.systems.model import AgentModel
 # the selection and the run, exposed here with the other commands' functions
 from verify.runs import (DEFAULT_GRAPHS, RunResult, _as_selection, _claim_patterns,  # noqa: F401
                          _rho_list, distinct_graphs, load_graph, load_model, run, selection)
@@ -29,7 +31,7 @@ from verify.runs import (DEFAULT_GRAPHS, RunResult, _as_selection, _claim_patter
 __all__ = ["load_model", "load_graph", "distinct_graphs", "selection", "parse_gammas", "run",
            "compute_norms", "design_for_target", "make_report", "reproduce_baseline", "RunResult",
            "NormsResult", "DesignReport", "ReportResult", "ReproduceResult", "run_sweep",
-           "SweepResult"]
+           "SweepResult", "AgentModel", "Graph", "Selection"]
 
 # The names differ from the modules verify.numerics.norms, verify.design, verify.report and
 # verify.report.reproduce on purpose: a package attribute and a submodule cannot share a name.
@@ -70,6 +72,7 @@ class NormsResult:
         return _html_table(keys, rows, numeric=(2, 3, 4, 5))
 
 
+@api_names
 @with_limited_blas
 def compute_norms(sel=None, *, protocols=("full", "partial"), what=None, quiet=True,
                   command=None, **kwargs):
@@ -132,6 +135,7 @@ class DesignReport:
         return design_table_html([r.to_dict() for r in self.results])
 
 
+@api_names
 def parse_gammas(gamma):
     """Targets G from a number, a comma-separated string or a sequence, each parsed by
     :func:`verify.design_search.parse_gamma`.
@@ -150,6 +154,7 @@ def parse_gammas(gamma):
     return [parse_gamma(g) for g in values]
 
 
+@api_names
 @with_limited_blas
 def design_for_target(gamma, sel=None, *, protocols=("full", "partial"), workspace=None, **kwargs):
     """The smallest rho (and, for Protocol 2, the delta) with true ||T_{w x-bar}||_H2 < gamma,
@@ -214,6 +219,7 @@ class ReportResult:
 DEFAULT_REPORT_GAMMA = (0.1, 0.01)
 
 
+@api_names
 @with_limited_blas
 def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=True,
            command=None, **kwargs):
@@ -364,6 +370,7 @@ class ReproduceResult:
         return f"<div><b>{_e(head)}</b><ul>{items}</ul><ul class='muted'>{notes}</ul></div>"
 
 
+@api_names
 @with_limited_blas
 def reproduce_baseline(baseline, *, on_result=None):
     """Re-run what a results document recorded and compare (``verify reproduce``).
@@ -429,6 +436,7 @@ class SweepResult:
                             "verdicts"], rows)
 
 
+@api_names
 def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.0004",
               model="paper", claims=None, workers=1, scheduler=None, out=None, quiet=True):
     """``verify sweep``: the claims on graph families, checkpointed in the SQLite file ``db``.
@@ -472,6 +480,12 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
                                         _sweep.DEFAULT_CLAIMS))
     if not isinstance(workers, int) or workers < 1:
         raise InputError("--workers", f"expected an integer >= 1, got {workers!r}")
+    from verify.report import check_output_path
+
+    if str(db).strip() == "-":
+        raise InputError("--db", "expected a file path ('-' cannot hold the checkpoint)")
+    check_output_path(db, "--db")
+    _sweep.check_db(db)
     if out is not None:
         from verify.report.report_folder import check_report_dir
 

@@ -8,7 +8,8 @@ one line ``error: internal error: <Type>: <message>``); 2 bad input or usage, as
 re-run matches the baseline, 1 it differs, 2 bad input. design -- 0 done (the table says
 where a target is not met), 2 bad input. sweep -- 0 completed (the verdicts are in its
 rows), 2 bad input, 4 a task failed inside the toolkit (named in the output; the other tasks
-are recorded). Output paths are checked before any work.
+are recorded). Output paths are checked before any work. Ctrl-C: one line ``interrupted``,
+exit 130, nothing half-written, in every command.
 
 Every command is a thin layer over :mod:`verify.api`.
 """
@@ -67,6 +68,7 @@ def build_parser():
                      "almost synchronization paper by computation.")
     parser.add_argument("--version", action=_Version, help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser.commands = sub.choices  # name -> its parser (errors name its flags)
     run = sub.add_parser("run", help="run the claims and print a verdict table")
     _selection_flags(run)
     run.add_argument("--json", metavar="PATH", help="write verify.results/1 ('-': stdout)")
@@ -330,9 +332,9 @@ def cmd_sweep(args, out):
     try:
         result = _sweep(api, args)
     except KeyboardInterrupt:
-        sys.stderr.write(f"error: interrupted: the tasks finished so far are in {args.db}; "
+        sys.stderr.write(f"interrupted: the tasks finished so far are in {args.db}; "
                          "the same command resumes\n")
-        return 130
+        return EXIT_INTERRUPTED
     out.write(f"{result.counts['planned']} task(s): {result.counts['ran']} run now, "
               f"{result.counts['skipped']} done before (from {args.db})"
               + (f", {result.counts['failed']} failed" if result.counts["failed"] else "")
@@ -374,24 +376,48 @@ COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_
             "reproduce": cmd_reproduce, "design": cmd_design, "sweep": cmd_sweep}
 
 
+def _as_flag(exc, command):
+    """The error with its field named as the command's flag: the Python interface names its
+    parameters (``rho``, ``graphs``, ``out``), the command line its flags (``--rho``)."""
+    field = exc.field
+    if command is None or not isinstance(field, str) or field.startswith("-"):
+        return exc
+    flags = {o for a in command._actions for o in a.option_strings}
+    flag = "--" + {"graphs": "graph", "protocols": "protocol"}.get(field, field)
+    return InputError(flag, exc.expected) if flag in flags else exc
+
+
+#: The exit code of an interrupted command (128 + SIGINT, as a shell reports Ctrl-C).
+EXIT_INTERRUPTED = 130
+
+
 def main(argv=None, out=None):
-    """Run the command line; returns the exit code (never raises, but for
-    KeyboardInterrupt and SystemExit)."""
+    """Run the command line; returns the exit code (never raises, but for SystemExit).
+
+    Ctrl-C (KeyboardInterrupt) prints one line ``interrupted`` and returns 130; every file
+    is written through a temporary file or folder and a rename, so nothing half-written is
+    left (a sweep's checkpoint keeps the tasks that finished, to resume from)."""
     out = out or sys.stdout
+    command = None
     try:
+        parser = build_parser()
         try:
-            args = build_parser().parse_args(argv)
+            args = parser.parse_args(argv)
         except _VersionRequested:
             out.write(f"verify {__version__}\n")
             return 0
+        command = parser.commands[args.command]
         from verify.core.threads import limited_blas
         from verify.claims.workspace import certify_enabled
 
         certify_enabled()        # a bad VERIFY_CERTIFY is bad input, before any work
         with limited_blas():
             return COMMANDS[args.command](args, out)
+    except KeyboardInterrupt:
+        sys.stderr.write("interrupted\n")
+        return EXIT_INTERRUPTED
     except InputError as exc:
-        sys.stderr.write(f"error: {one_line(exc)}\n")
+        sys.stderr.write(f"error: {one_line(_as_flag(exc, command))}\n")
         return 2
     except VerifyError as exc:
         sys.stderr.write(f"error: {one_line(exc)}\n")

@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from verify.core.errors import InputError
+from verify.systems.model_range import check_range
 
 __all__ = [
     "AgentModel",
@@ -264,6 +265,8 @@ def _validated(name: Any, A: Any, B: Any, C: Any, E: Any,
     C = _matrix(C, _field(origin, "C"))
     E = _matrix(E, _field(origin, "E"))
     _shapes(A, B, C, E, origin)
+    for key, matrix in zip("ABCE", (A, B, C, E)):
+        check_range(matrix, _field(origin, key))  # what float64 carries (model_range)
     return name, A, B, C, E
 
 
@@ -477,6 +480,10 @@ class AgentModel:
         if sys.isdtime(strict=True):
             raise InputError("model", f"expected a continuous-time system, got dt = {sys.dt!r}")
         inputs = sys.B.shape[1]
+        if m is not None and inputs < 2:
+            raise InputError("m", f"the system has {inputs} input, which cannot be split into "
+                             f"u and w: give m=None (every input is u, and E = B), got "
+                             f"{_show(m)}")
         if m is not None and (isinstance(m, bool) or not isinstance(m, numbers.Integral)
                               or not 1 <= m < inputs):
             raise InputError("m", f"expected an integer 1 <= m <= {inputs - 1} (the first m of "
