@@ -114,3 +114,70 @@ def test_export_refuses_bad_paths(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(InputError, match="^out: cannot write"):
         loops.export_loop(lm, tmp_path / "file" / "loop.npz")
+
+
+# ---------------------------------------------------------------------------------------------
+# the command line: verify export and verify simulate
+
+def _cli(*argv):
+    import io
+
+    from verify import cli
+
+    out = io.StringIO()
+    return cli.main(list(argv), out=out), out.getvalue()
+
+
+def test_export_command_writes_the_loop_python_control_reads(tmp_path):
+    path = tmp_path / "loop.npz"
+    code, text = _cli("export", "--graph", "random:6:1", "--protocol", "partial", "--rho", "4",
+                      "--delta", "0.0004", "--out", str(path))
+    assert code == 0 and "45 states" in text
+    data = np.load(path)
+    sys = control.ss(data["A"], data["B"], data["C"], data["D"])
+    record = _toolkit("random:6:1", "partial")
+    assert abs(control.norm(sys, 2) - record["h2_xbar"]) <= 1e-8 * record["h2_xbar"]
+
+
+@pytest.mark.parametrize("argv,flag", [
+    (["--out", "/proc/nope/x.mat"], "--out"), (["--out", "x.txt"], "--out"),
+    (["--rho", "4,5", "--out", "x.json"], "--rho"),
+    (["--output", "pair:1,9", "--out", "x.json"], "--output"),
+    (["--protocol", "partial", "--delta", "0.01", "--out", "x.json"], "--delta"),
+])
+def test_export_command_refuses_with_the_flag(tmp_path, monkeypatch, capsys, argv, flag):
+    monkeypatch.chdir(tmp_path)
+    code, _ = _cli("export", *argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith(f"error: {flag}:")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_simulate_command_on_a_user_model(tmp_path):
+    model = tmp_path / "osc.toml"
+    model.write_text('name = "damped-osc"\nA = [[0.0, 1.0, 0.0], [-2.0, -0.5, 1.0], '
+                     '[0.0, 0.0, -1.0]]\nB = [[0.0], [0.0], [1.0]]\nC = [[1.0, 0.0, 0.0]]\n'
+                     'E = [[0.0], [0.0], [1.0]]\n')
+    out = tmp_path / "sim"
+    code, text = _cli("simulate", "--model", str(model), "--graph", "ring:4", "--graph",
+                      "nospan:5:1", "--rho", "2,8", "--out", str(out))
+    assert code == 0
+    assert "skipped nospan:5:1: no directed spanning tree" in text
+    doc = json.loads((out / "simulate.json").read_text())
+    assert doc["schema"] == "verify.simulate/1" and doc["model"] == "damped-osc"
+    (fig,) = doc["figures"]
+    assert (out / fig["files"]["png"]).stat().st_size > 10_000
+    assert [row["rho"] for row in fig["data"]["noise"]] == [2.0, 8.0]
+    # the RMS of one long path is near the H2 norm (the stationary RMS), not equal to it
+    for row in fig["data"]["noise"]:
+        assert 0.5 < row["rms_xbar"] / row["h2_xbar"] < 2.0
+    assert "![example-ring_4]" in (out / "simulate.md").read_text()
+
+
+def test_simulate_command_checks_its_folder_first(tmp_path, capsys):
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    (busy / "mine.txt").write_text("not verify's")
+    code, _ = _cli("simulate", "--graph", "paper-N3", "--out", str(busy))
+    assert code == 2 and capsys.readouterr().err.startswith("error: --out:")
+    assert [p.name for p in busy.iterdir()] == ["mine.txt"]

@@ -15,6 +15,7 @@ Every command is a thin layer over :mod:`verify.api`.
 """
 
 import argparse
+import os
 import sys
 
 import proofs  # noqa: F401 -- the paper's claims register with verify.claims
@@ -113,6 +114,26 @@ def build_parser():
     des.add_argument("--protocol", choices=["full", "partial"], action="append",
                      help="full or partial (repeatable; default: both)")
     des.add_argument("--json", metavar="PATH", help="write the design results ('-': stdout)")
+    sim = sub.add_parser("simulate", help="Protocol 2 simulated on your model and graphs "
+                         "(the panels of the paper's Figures 2-3), written to a folder")
+    _selection_flags(sim)
+    sim.add_argument("--out", metavar="DIR", required=True, help="the folder: new, empty, or "
+                     "one verify wrote before (replaced as a whole)")
+    exp = sub.add_parser("export", help="one closed loop's matrices (A, B, C, D, signal "
+                         "names) as .mat, .npz or .json, for MATLAB and other tools")
+    exp.add_argument("--model", default="paper", help="built-in name or file (default: paper)")
+    exp.add_argument("--graph", default="paper-N3", help="built-in name, family or file "
+                     "(default: %(default)s)")
+    exp.add_argument("--protocol", choices=["full", "partial"], default="full",
+                     help="full (Protocol 1) or partial (Protocol 2; default: %(default)s)")
+    exp.add_argument("--rho", default="4", help="one rho > 0 (default: %(default)s)")
+    exp.add_argument("--delta", default="auto", help="Protocol 2's delta: a number or 'auto' "
+                     "(delta_max(rho)/2; default: %(default)s)")
+    exp.add_argument("--output", default="xbar", help="xbar (the stacked x_i - x_N), "
+                     "pair:i,j (x_i - x_j) or agents (the N-agent network, x_1..x_N); "
+                     "default: %(default)s")
+    exp.add_argument("--out", metavar="FILE", required=True,
+                     help="the file: .mat, .npz or .json")
     swp = sub.add_parser("sweep", help="the claims on graph families over N, seeds and rho, "
                          "checkpointed in SQLite (resumes where it stopped)")
     swp.add_argument("--db", metavar="FILE", required=True,
@@ -325,6 +346,39 @@ def cmd_norms(args, out):
     return 0
 
 
+def cmd_simulate(args, out):
+    from verify.report.report_folder import check_report_dir
+    from verify.simulation import simulate
+
+    _refuse_claims(args, "simulate", "it simulates the selection's loops")
+    check_report_dir(args.out)
+    result = simulate(selection_from(args), args.out)
+    out.write(str(result) + "\n")
+    return 0
+
+
+def cmd_export(args, out):
+    from verify import loops
+    from verify.claims.workspace import parse_delta, parse_rho_list
+
+    if os.path.splitext(args.out)[1].lstrip(".").lower() not in loops.EXPORT_FORMATS:
+        raise InputError("--out", f"expected a file ending in .mat, .npz or .json, got "
+                         f"{args.out!r}")
+    report.check_output_path(args.out, "--out")
+    rhos = parse_rho_list(args.rho)
+    if len(rhos) != 1:
+        raise InputError("--rho", f"expected one number, got {args.rho!r}")
+    lm = loops.loop_matrices(args.model, args.graph, args.protocol, rhos[0],
+                             parse_delta(args.delta), args.output)
+    loops.export_loop(lm, args.out)
+    info = lm.info
+    out.write(f"wrote {args.out}: {lm.A.shape[0]} states, {lm.B.shape[1]} inputs, "
+              f"{lm.C.shape[0]} outputs ({info['protocol']}, {info['graph']}, rho = "
+              f"{info['rho']:g}" + (f", delta = {info['delta']:.6g}" if "delta" in info else "")
+              + f", output {info['output']})\n")
+    return 0
+
+
 def cmd_sweep(args, out):
     from verify import api
     from verify.report import sweep_report
@@ -373,7 +427,8 @@ def _hinf_cell(h):
 
 
 COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_report,
-            "reproduce": cmd_reproduce, "design": cmd_design, "sweep": cmd_sweep}
+            "reproduce": cmd_reproduce, "design": cmd_design, "sweep": cmd_sweep,
+            "simulate": cmd_simulate, "export": cmd_export}
 
 
 def _as_flag(exc, command):

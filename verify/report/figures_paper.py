@@ -35,7 +35,7 @@ from verify.systems.protocols import pairwise_selector
 from verify.claims.records import pairwise_h2, pairwise_max
 from verify.claims.workspace import PAPER_DELTA, PAPER_RHO
 
-__all__ = ["paper_figures", "example_cases", "FIGURE_MAX_N"]
+__all__ = ["paper_figures", "example_cases", "example_name", "FIGURE_MAX_N"]
 
 #: Figures are drawn for graphs with at most this many agents (the dense loops and a legible
 #: picture).
@@ -110,6 +110,11 @@ def _resolved(ws, cases, spec_of):
 
 def _safe_name(text):
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text)
+
+
+def example_name(graph):
+    """The file stem of a graph's example figure."""
+    return "example-" + _safe_name(graph.name)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -314,7 +319,7 @@ def _graph_figure(ws, graph, cases, outdir, seed):
     noise_seed = int(rng.integers(np.iinfo(np.int64).max))
     runs = [_noise_run(ws, graph, r, d, horizon, noise_seed, pair) for r, d in cases]
     fig = _figure(graph, label, cases, sync, runs, pair)
-    name = "example-" + _safe_name(graph.name)
+    name = example_name(graph)
     title = _title(graph, label, graph.N)
     return save_figure(fig, outdir, name, SECTION, title,
                        _caption(graph, cases, sync, runs, pair, seed),
