@@ -55,6 +55,24 @@ class NormsResult:
                                                                     self.selection.seed),
                 "inputs": self.selection.inputs_dict(), "records": self.records}
 
+    def table(self):
+        """The records as ``verify norms`` prints them."""
+        lines = [f"{'protocol':<8} {'graph':<12} {'rho':>8} {'delta':>10} {'h2_xbar':>12} "
+                 f"{'h2_pair_max':>12} {'pair':>8} {'hinf_xbar':>21}  status"]
+        for r in self.records:
+            delta = f"{r['delta']:.4g}" if r.get("delta") else "-"
+            h2 = f"{r['h2_xbar']:.6g}" if "h2_xbar" in r else "-"
+            pm = f"{r['h2_pairwise_max']:.6g}" if "h2_pairwise_max" in r else "-"
+            pair = ",".join(map(str, r.get("h2_pairwise_argmax", []))) or "-"
+            status = r["status"] + (f": {r['reason']}" if "reason" in r else "")
+            lines.append(f"{r['protocol']:<8} {r['graph']:<12} {r['rho']:>8g} {delta:>10} "
+                         f"{h2:>12} {pm:>12} {pair:>8} {_hinf_cell(r.get('hinf_xbar')):>21}"
+                         f"  {status}")
+        return "\n".join(lines)
+
+    def __str__(self):
+        return self.table()
+
     def __len__(self):
         return len(self.records)
 
@@ -70,6 +88,15 @@ class NormsResult:
         rows = [[fmt_number(r.get(k)) if k not in ("h2_pairwise_argmax",) else
                  str(r.get(k, "-")) for k in keys] for r in self.records]
         return _html_table(keys, rows, numeric=(2, 3, 4, 5))
+
+
+def _hinf_cell(h):
+    """[lower, upper] of an H-infinity record, '>= lower' when only a lower bound is known."""
+    if not isinstance(h, dict) or h.get("lower") is None:
+        return "-"
+    if h.get("upper") is None:
+        return f">= {h['lower']:.6g}"
+    return f"[{h['lower']:.6g}, {h['upper']:.6g}]"
 
 
 @api_names
@@ -304,22 +331,36 @@ def _paper_figures(result, figdir):
     return figures_paper.paper_figures(result.workspace, figdir, seed=result.selection.seed)
 
 
-#: rho at which the report draws H2 against delta (the paper's three).
+#: rho at which the report draws H2 against delta on the paper's model (two of its three).
 DELTA_FIGURE_RHO = (4.0, 10.0)
+
+
+def delta_figure_rhos(ws):
+    """The rho of the H2-vs-delta figures: the paper's 4 and 10 on the paper's model, else
+    the smallest and the largest rho of the example's cases (the selection's own)."""
+    from verify.report.figures_paper import is_paper_model, example_cases
+
+    if is_paper_model(ws.model):
+        return DELTA_FIGURE_RHO
+    rhos = sorted({r for r, _ in example_cases(ws)})
+    return tuple(rhos[:1] + rhos[-1:]) if len(rhos) > 1 else tuple(rhos)
 
 
 def _delta_figures(result, figdir):
     from verify import design as _design
     from verify.report import figures
+    from verify.report.figures_paper import is_paper_model
 
     out = []
+    paper = is_paper_model(result.workspace.model)
     for k, graph in enumerate(result.selection.graphs):
-        for rho in DELTA_FIGURE_RHO:
+        for rho in delta_figure_rhos(result.workspace):
             records = _design.h2_against_delta(result.workspace, graph, rho)
             # the graph's index in the name: two names that differ only in characters unsafe
             # for a file name must not write the same file
             fig = figures.h2_against_delta_figure(records, figdir, graph.name, rho,
-                                                  name=f"h2-vs-delta-{k + 1}-rho{rho:g}")
+                                                  name=f"h2-vs-delta-{k + 1}-rho{rho:g}",
+                                                  paper_mark=paper)
             if fig is not None:
                 out.append(fig)
     return out

@@ -231,11 +231,9 @@ def _print_table(run_selected, table, verbose, quiet):
     table.write(report.table_header() + "\n")
     run = run_selected(on_result=lambda r: progress.write(
         report.format_row(r, verbose=verbose) + "\n", table), quiet=quiet)
-    for note in report.table_notes(run.results, verbose=verbose):
-        table.write(note + "\n")
-    table.write(f"\n{len(run.results)} claims: {report.verdict_counts(run.results)} "
-                f"({run.seconds:.1f} s)\n")
-    table.write(report.rigor_counts(run.results) + "\n")
+    # the rows are printed as decided; the rest is RunResult.table's tail (str(run) is all)
+    rows = len(report.table_header().split("\n")) + len(run.results)
+    table.write("\n".join(run.table(verbose).split("\n")[rows:]) + "\n")
     return run
 
 
@@ -333,16 +331,7 @@ def cmd_norms(args, out):
         report.write_atomic(args.json, report.to_json(result.to_dict()))
         if args.json == "-":
             return 0
-    out.write(f"{'protocol':<8} {'graph':<12} {'rho':>8} {'delta':>10} {'h2_xbar':>12} "
-              f"{'h2_pair_max':>12} {'pair':>8} {'hinf_xbar':>21}  status\n")
-    for r in result.records:
-        delta = f"{r['delta']:.4g}" if r.get("delta") else "-"
-        h2 = f"{r['h2_xbar']:.6g}" if "h2_xbar" in r else "-"
-        pm = f"{r['h2_pairwise_max']:.6g}" if "h2_pairwise_max" in r else "-"
-        pair = ",".join(map(str, r.get("h2_pairwise_argmax", []))) or "-"
-        status = r["status"] + (f": {r['reason']}" if "reason" in r else "")
-        out.write(f"{r['protocol']:<8} {r['graph']:<12} {r['rho']:>8g} {delta:>10} {h2:>12} "
-                  f"{pm:>12} {pair:>8} {_hinf_cell(r.get('hinf_xbar')):>21}  {status}\n")
+    out.write(result.table() + "\n")
     return 0
 
 
@@ -415,15 +404,6 @@ def _sweep(api, args):
         if exc.field in _FLAG_OF:
             raise InputError(_FLAG_OF[exc.field], exc.expected) from None
         raise
-
-
-def _hinf_cell(h):
-    """[lower, upper] of an H-infinity record, '>= lower' when only a lower bound is known."""
-    if not isinstance(h, dict) or h.get("lower") is None:
-        return "-"
-    if h.get("upper") is None:
-        return f">= {h['lower']:.6g}"
-    return f"[{h['lower']:.6g}, {h['upper']:.6g}]"
 
 
 COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_report,

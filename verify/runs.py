@@ -271,6 +271,20 @@ class RunResult:
             self._figures = figures.bound_figures(self.to_dict(), outdir)
         return self._figures
 
+    def table(self, verbose=False):
+        """The verdict table as ``verify run`` prints it (rows, notes, counts, rigor)."""
+        from verify import report as _report
+
+        lines = [_report.table_header()]
+        lines += [_report.format_row(r, verbose=verbose) for r in self.results]
+        lines += list(_report.table_notes(self.results, verbose=verbose))
+        lines += ["", f"{len(self.results)} claims: {_report.verdict_counts(self.results)} "
+                      f"({self.seconds:.1f} s)", _report.rigor_counts(self.results)]
+        return "\n".join(lines)
+
+    def __str__(self):
+        return self.table()
+
     def __repr__(self):
         return (f"<RunResult {len(self.results)} claims: {self.counts()}; exit code "
                 f"{self.exit_code}>")

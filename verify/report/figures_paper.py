@@ -35,7 +35,7 @@ from verify.systems.protocols import pairwise_selector
 from verify.claims.records import pairwise_h2, pairwise_max
 from verify.claims.workspace import PAPER_DELTA, PAPER_RHO
 
-__all__ = ["paper_figures", "example_cases", "example_name", "FIGURE_MAX_N"]
+__all__ = ["paper_figures", "example_cases", "example_name", "is_paper_model", "FIGURE_MAX_N"]
 
 #: Figures are drawn for graphs with at most this many agents (the dense loops and a legible
 #: picture).
@@ -64,7 +64,8 @@ SECTION = "example"
 PAPER_FIGURES = {"paper-N3": ("Figure 2", "Case I"), "paper-N20": ("Figure 3", "Case II")}
 
 
-def _is_paper_model(model):
+def is_paper_model(model):
+    """True when the model is the paper's triple integrator (by content)."""
     from verify.systems.model import builtin_model
 
     ref = builtin_model("paper")
@@ -87,7 +88,7 @@ def example_cases(ws):
     each delta as given or, for "auto", delta_max(rho) / 2, at most three (the smallest, the
     middle and the largest rho). A case whose delta admits no Q_rho is left out (the claims
     report it); when that leaves none, the same rho at delta = auto."""
-    if _is_paper_model(ws.model):
+    if is_paper_model(ws.model):
         return [(r, PAPER_DELTA) for r in PAPER_RHO]
     chosen = ([c for c in ws.selection.cases if c.origin == "user"]
               or [c for c in ws.selection.cases if c.origin == "paper"])

@@ -1,0 +1,34 @@
+"""str() of the Python interface's results is what the command prints (issue 21)."""
+
+import io
+import re
+
+import verify
+from verify import cli
+
+
+def _cli(*argv):
+    out = io.StringIO()
+    code = cli.main(list(argv), out=out)
+    return code, out.getvalue()
+
+
+def _untimed(text):
+    return re.sub(r"\(\d+\.\d s\)", "(T s)", text).strip().splitlines()
+
+
+def test_str_of_a_run_is_the_verdict_table():
+    run = verify.run(graphs=["paper-N3"], claims="cond.*", rho=[4])
+    code, printed = _cli("run", "--graph", "paper-N3", "--claims", "cond.*", "--rho", "4", "-q")
+    assert code == run.exit_code
+    assert _untimed(str(run)) == _untimed(printed)
+    assert "cond.spanning_tree" in str(run) and "<RunResult" in repr(run)
+
+
+def test_str_of_norms_is_the_norms_table():
+    res = verify.compute_norms(verify.selection(graphs=["paper-N3"], rho=[4], delta=0.0004),
+                               protocols=["full"])
+    code, printed = _cli("norms", "--graph", "paper-N3", "--rho", "4", "--delta", "0.0004",
+                         "--protocol", "full", "-q")
+    assert code == 0 and str(res).strip() == printed.strip()
+    assert "1.87273" in str(res)      # Protocol 1's H2 on paper-N3 at rho = 4
