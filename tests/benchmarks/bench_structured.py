@@ -181,6 +181,7 @@ def growth(results, sizes, p2_max):
     for N in sizes:
         floor = measure(f"random:{N}:1", "full", 4.0, None, "schur")
         row = {"N": N, "schur": floor}
+        results[f"growth schur N={N}"] = floor
         for protocol, delta in (("full", None), ("partial", 0.0004)):
             if protocol == "partial" and N > p2_max:
                 continue
@@ -196,6 +197,18 @@ def growth(results, sizes, p2_max):
             print(_line(name, r) + slope + _ratio(r, floor), flush=True)
         rows.append(row)
     return rows
+
+
+def _rows_from(saved):
+    """The growth rows of a --json file (its keys ``growth full N=...``, ``growth schur
+    N=...``)."""
+    rows = {}
+    for key, r in saved.items():
+        parts = key.split()
+        if parts[0] == "growth" and len(parts) == 3:
+            N = int(parts[2].split("=")[1])
+            rows.setdefault(N, {"N": N})[parts[1]] = r
+    return [rows[N] for N in sorted(rows)]
 
 
 def plot(rows, path):
@@ -223,7 +236,11 @@ def plot(rows, path):
                         label="N^3 from the first Schur form")
     ax_t.set(xlabel="N (agents)", ylabel="seconds", title="structured H2, rho = 4")
     ax_m.set(xlabel="N (agents)", ylabel="peak memory (GB)", title="peak resident memory")
+    from matplotlib.ticker import NullFormatter
+
     for ax in (ax_t, ax_m):
+        ax.set_xticks(ns, [str(n) for n in ns])
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
     fig.tight_layout()
@@ -265,7 +282,14 @@ def main(argv=None):
     ap.add_argument("--record", type=int, metavar="N",
                     help="only one `verify norms` record at N agents (issue 20: N = 5000)")
     ap.add_argument("--json", help="also write the measurements here")
+    ap.add_argument("--replot", metavar="JSON", help="only redraw --plot from the growth "
+                    "measurements an earlier --json recorded")
     args = ap.parse_args(argv)
+    if args.replot:
+        with open(args.replot) as fh:
+            saved = json.load(fh)
+        plot(_rows_from(saved), args.plot or "growth.png")
+        return
     print(f"machine: {os.cpu_count()} cores; python {sys.version.split()[0]}")
     if args.record:
         record(args.record)

@@ -122,28 +122,42 @@ def to_original(kl, sf, X):
         s, t = key
         Z = X[key]
         ns, nt, k = Z.shape[0], Z.shape[1], Z.shape[2]
-        # the agent change of basis for every entry pair at once: (V_s kron conj(V_t)) on
-        # the (p, q) index, one product over the flattened graph blocks
+        # the agent change of basis (V_s kron conj(V_t)) on the (p, q) index, one entry
+        # pair at a time (a k x k accumulator, not a second copy of the whole block: at
+        # N = 5000 a complex block is 3.6 GB)
         mix = np.kron(sf.V[s], np.conj(sf.V[t]))
-        flat = Z.reshape(ns * nt, k * k)
-        mixed = (mix @ flat).real if np.iscomplexobj(mix) or np.iscomplexobj(flat) \
-            else mix @ flat
-        mixed = mixed.reshape(ns, nt, k, k)
-        X[key] = None
-        del Z, flat
         W = np.empty((ns, nt, k, k))
         with wide_blas():
             for p in range(ns):
                 for q in range(p if s == t else 0, nt):
-                    W[p, q] = U @ mixed[p, q] @ U.T
+                    W[p, q] = U @ _mixed(mix[p * nt + q], Z) @ U.T
                     if s == t and q != p:
                         W[q, p] = W[p, q].T
                     elif s == t:
                         # exactly symmetric (fl(a + b) = fl(b + a)): the residual's norm
                         # bound below reads only the upper slices of a symmetric candidate
                         W[p, p] = (W[p, p] + W[p, p].T) / 2
+        X[key] = None
+        del Z
         out[key] = W
     return out
+
+
+def _mixed(row, Z):
+    """Re(sum_{p', q'} row[p' n_t + q'] Z[p', q']), k x k."""
+    ns, nt, k = Z.shape[0], Z.shape[1], Z.shape[2]
+    acc = np.zeros((k, k))
+    for idx, c in enumerate(row):
+        if c == 0:
+            continue
+        block = Z[idx // nt, idx % nt]
+        if np.iscomplexobj(block):
+            acc += np.real(c) * block.real
+            if np.imag(c) != 0:
+                acc -= np.imag(c) * block.imag
+        else:
+            acc += np.real(c) * block
+    return acc
 
 
 def _rhs(kl, s, t, p, q, identity, cache, dtype):
