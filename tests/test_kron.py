@@ -220,3 +220,16 @@ def test_coupled_type_with_a_tiny_graph_decay_falls_back_to_the_closed_lhp_decis
     assert decay == pytest.approx(1e-6) and "every eigenvalue of F has Re <= 0" in reason
     decay, reason = kron_norms._coupled_type(F + 1e-3 * np.eye(10), -1.0, 1e-6, DEFAULT)
     assert decay is None and "Re lambda(F) <= 0 is false" in reason
+
+
+def test_sequential_and_concurrent_solves_agree(monkeypatch):
+    # the two structured solves on two threads, or one after the other when memory is
+    # short (available_memory patched): the same numbers either way
+    ws = _ws("random:40:2")
+    kl, _ = _loops(ws, ws.graphs[0], "partial", 4.0, 0.0004)
+    both = kron_norms.structured_h2(kl)
+    monkeypatch.setattr(kron_norms, "available_memory", lambda: 1)
+    one_by_one = kron_norms.structured_h2(kl)
+    assert one_by_one.value == both.value and one_by_one.upper == both.upper
+    # the footprint counts every stored block: 3 types of 3 states, 6 upper pairs of 9
+    assert kron_norms.footprint(kl) == 6 * 9 * 39**2 * 24

@@ -67,9 +67,12 @@ def _one(graph, protocol, rho, delta, route):
     out = {}
     with limited_blas():
         t0 = time.time()
-        if route == "structured":
+        if route in ("structured", "structured-default"):
+            # "structured": any bound is reported (the timing targets); "structured-default":
+            # the toolkit's own tolerance (1e-3), so that refinement runs where float64 fails
             h = kron_norms.structured_h2(kron.kron_loop(protocol, model, g, rho, P, delta, Q),
-                                         max_relative_error=1.0)
+                                         max_relative_error=1.0 if route == "structured"
+                                         else None)
             out.update(value=h.value, relative_error=h.relative_error,
                        refined=h.details.get("refined"))
         elif route == "dense":       # the toolkit's dense reference (certificate + refinement)
@@ -142,9 +145,14 @@ def targets(results):
     print(f"{'verify norms N=1000':<22} {secs:8.2f} s (the default record, whole command)"
           f"  target < 10 s: {'met' if secs < 10 and out.returncode == 0 else 'MISSED'}",
           flush=True)
-    print("ill-conditioned families (refined in extended precision where float64 fails):")
+    ill_conditioned(results)
+
+
+def ill_conditioned(results):
+    print("ill-conditioned families at the toolkit's tolerance (relative error <= 1e-3; "
+          "refined in extended precision where float64 cannot meet it):")
     for name, graph, protocol, rho, delta in ILL_CONDITIONED:
-        r = measure(graph, protocol, rho, delta, "structured")
+        r = measure(graph, protocol, rho, delta, "structured-default")
         results[name] = r
         if "error" in r:
             print(f"{name:<22} {r['seconds']:8.2f} s  no number: {r['error']}", flush=True)
@@ -279,6 +287,8 @@ def main(argv=None):
     ap.add_argument("--p2-max", type=int, default=GROWTH_P2_MAX,
                     help="the largest N of Protocol 2's growth")
     ap.add_argument("--plot", help="write the growth plot (PNG) here")
+    ap.add_argument("--ill-conditioned", action="store_true",
+                    help="only the ill-conditioned families")
     ap.add_argument("--record", type=int, metavar="N",
                     help="only one `verify norms` record at N agents (issue 20: N = 5000)")
     ap.add_argument("--json", help="also write the measurements here")
@@ -293,6 +303,9 @@ def main(argv=None):
     print(f"machine: {os.cpu_count()} cores; python {sys.version.split()[0]}")
     if args.record:
         record(args.record)
+        return
+    if args.ill_conditioned:
+        ill_conditioned({})
         return
     results = {}
     if not (args.quick or args.skip_targets):

@@ -233,10 +233,13 @@ def _abs_times(kl, blocks, v):
     """|W| v for the symmetric W with upper blocks ``blocks``, v per type (n_t, k)."""
     out = [np.zeros((d, kl.size)) for d in kl.dims()]
     for (s, t), Z in blocks.items():
-        absZ = np.abs(Z)
-        out[s] += np.einsum("pqab,qb->pa", absZ, v[t])
-        if s != t:
-            out[t] += np.einsum("pqab,pa->qb", absZ, v[s])
+        # one k x k slice at a time (|Z| of a whole block would be a second copy of it)
+        for p in range(Z.shape[0]):
+            for q in range(Z.shape[1]):
+                absZ = np.abs(Z[p, q])
+                out[s][p] += absZ @ v[t][q]
+                if s != t:
+                    out[t][q] += v[s][p] @ absZ
     return out
 
 

@@ -425,12 +425,37 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
     return _checked(best, max_relative_error, refinement=ref, certificate_residual=KY_parts[2])
 
 
+def footprint(kl):
+    """Bytes of one structured solve's blocks of ``kl`` (Schur coordinates, complex at worst,
+    plus the candidate in the original coordinates): the estimate that decides whether two
+    solves may run at once."""
+    dims = kl.dims()
+    pairs = sum(dims[s] * dims[t] for s in range(kl.types) for t in range(s, kl.types))
+    return pairs * kl.size**2 * (16 + 8)
+
+
+def available_memory():
+    """Bytes of physical memory free now (Linux, macOS), or None where unknown."""
+    import os
+
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 def _both_solves(kl, sf, tol):
     """The Gramian and the certificate traces, the two independent structured solves run on
     two threads (numpy's BLAS and LAPACK calls release the GIL; on a 2-core machine the
-    certificate solve then costs little wall time). Each thread's results are its own."""
+    certificate solve then costs little wall time), or one after the other when both at once
+    would take more than half the free memory (at N = 5000 the Gramian alone holds ~13 GB).
+    Each thread's results are its own."""
     from concurrent.futures import ThreadPoolExecutor
 
+    free = available_memory()
+    if free is not None and 2 * footprint(kl) > free / 2:
+        W, res_W, _ = _checked_solve(kl, sf, False, None)
+        return W, res_W, _certificate_traces(kl, sf, tol)
     with ThreadPoolExecutor(max_workers=2) as pool:
         certificate = pool.submit(_certificate_traces, kl, sf, tol)
         W, res_W, _ = _checked_solve(kl, sf, False, None)
