@@ -297,6 +297,8 @@ def build_content(result, figdir, gammas, quiet=True):
     with progress.bar(len(steps), "report", show=None if not quiet else False,
                       unit="part") as b:
         b.advance(steps[0], 0)
+        figs += _figure_step(lambda: __import__("verify.report.report_inputs",
+                                                fromlist=["x"]).graph_figures(doc, figdir))
         figs += _figure_step(lambda: __import__("verify.report.figures", fromlist=["x"])
                              .bound_figures(doc, figdir))
         b.advance(steps[1])

@@ -15,10 +15,13 @@ nothing is half-written and nothing of an older run is mixed in.
 import math
 from dataclasses import dataclass, field
 
+from verify.report.report_inputs import inputs_markdown
+
 from verify.core.outward import fmt_outward
 
 
-__all__ = ["ReportContent", "SECTIONS", "markdown", "REPORT_FILES", "MARKER"]
+__all__ = ["ReportContent", "SECTIONS", "markdown", "REPORT_FILES", "MARKER",
+           "HYPOTHESIS_FAILS", "hypothesis_failed"]
 
 #: Claim-id prefixes of each section of the report, in order, with its title.
 SECTIONS = (
@@ -67,7 +70,11 @@ class ReportContent:
     exit_code: int | None = None
 
     def claims(self):
-        return self.doc.get("claims", [])
+        """The claims as a reader sees them: the paper's labels and citation keys in their
+        text fields named (``verify.report.paper_names``); ``doc`` keeps them as recorded."""
+        if getattr(self, "_readable", None) is None:
+            self._readable = [_named(c) for c in self.doc.get("claims", [])]
+        return self._readable
 
     def section_of(self, claim_id):
         for prefixes, title, _ in SECTIONS:
@@ -81,8 +88,9 @@ class ReportContent:
         out = []
         for title, intro in order:
             cs = [c for c in self.claims() if self.section_of(c["id"]) == title]
-            figs = [f for f in self.figures if self.section_of(f.section) == title
-                    or (f.section == "example" and title == SECTIONS[-1][1])]
+            figs = [f for f in self.figures if f.section != INPUTS_SECTION and (
+                self.section_of(f.section) == title
+                or (f.section == "example" and title == SECTIONS[-1][1]))]
             if cs or figs:
                 out.append((title, intro, cs, figs))
         return out
@@ -99,6 +107,39 @@ class ReportContent:
 
 
 # ----------------------------------------------------------------------------- formatting
+
+#: The figures of the Inputs section (drawings of the graphs), rendered there.
+INPUTS_SECTION = "inputs"
+
+#: The one word every report (run, report, sweep) uses for a hypothesis (cond.*) that fails
+#: on the input: its claim is not_applicable in results.json, and so is every theorem claim
+#: built on it; a report lists it among the findings.
+HYPOTHESIS_FAILS = "hypothesis fails"
+
+
+def hypothesis_failed(claim_id, verdict):
+    return claim_id.startswith("cond.") and verdict == "not_applicable"
+
+
+#: What a failed hypothesis means for the agents, where the paper's necessity says it.
+CONSEQUENCES = {
+    "cond.spanning_tree": "these agents cannot synchronize (without a directed spanning "
+                          "tree no protocol synchronizes them: nec.spanning_tree)",
+}
+
+#: The claim fields a reader reads as prose (labels and citation keys named there).
+_PROSE = ("ref", "statement", "reason", "coverage", "method")
+
+
+def _named(claim):
+    from verify.report.paper_names import readable
+
+    out = dict(claim)
+    for key in _PROSE:
+        if isinstance(out.get(key), str):
+            out[key] = readable(out[key])
+    return out
+
 
 def fmt_number(x, digits=4):
     """A number as a short string; the JSON strings "inf"/"nan" and None as themselves."""
@@ -387,6 +428,7 @@ def markdown(content, figure_prefix="figures"):
         out += [f"> **{incomplete_warning(content)}**", ""]
     out += [_md_table(("input", "value"), inputs_summary(doc)), ""]
     out += _md_findings(content)
+    out += inputs_markdown(doc, content.figures, figure_prefix)
     out += _md_corrected_theorems(content)
     out += ["## Verdicts", "",
             _md_table(VERDICT_HEADER, verdict_table_rows(content)), "",
@@ -413,26 +455,45 @@ def markdown(content, figure_prefix="figures"):
     return "\n".join(out)
 
 
+def _finding_kind(c):
+    if hypothesis_failed(c["id"], c["verdict"]):
+        return HYPOTHESIS_FAILS
+    return c["verdict"]
+
+
 def findings(content):
-    """The claims a reader should see first: violated, then inconclusive ones."""
-    order = {"violated": 0, "inconclusive": 1}
-    return sorted((c for c in content.claims() if c["verdict"] in order),
-                  key=lambda c: order[c["verdict"]])
+    """The claims a reader should see first: violated, failed hypotheses, inconclusive."""
+    order = {"violated": 0, HYPOTHESIS_FAILS: 1, "inconclusive": 2}
+    return sorted((c for c in content.claims() if _finding_kind(c) in order),
+                  key=lambda c: order[_finding_kind(c)])
 
 
 def _finding_verdict(c):
     if (c.get("details") or {}).get("internal_error"):
         return "inconclusive (toolkit failure)"
-    return c["verdict"]
+    return _finding_kind(c)
+
+
+def finding_text(c):
+    """A finding's whole text: the reason, and what a failed hypothesis means."""
+    text = " ".join(str(c.get("reason", "")).split())
+    if _finding_kind(c) == HYPOTHESIS_FAILS:
+        text += (f"; {CONSEQUENCES[c['id']]}" if c["id"] in CONSEQUENCES else
+                 "; the theorems' claims do not apply to this input")
+    return text
+
+
+def no_findings_line(content):
+    return ("Every claim holds or does not apply." if content.claims() else
+            "No claim was run.")
 
 
 def _md_findings(content):
     found = findings(content)
     if not found:
-        return ["Every claim holds or does not apply.", ""]
+        return [no_findings_line(content), ""]
     return ["## Findings", ""] + [
-        f"- **`{c['id']}` {_finding_verdict(c)}** ({c.get('ref', '')}): "
-        f"{short(c.get('reason'), 300)}"
+        f"- **`{c['id']}` {_finding_verdict(c)}** ({c.get('ref', '')}): {finding_text(c)}"
         for c in found] + [""]
 
 

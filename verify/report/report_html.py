@@ -10,9 +10,11 @@ from pathlib import Path
 from verify.report.report_doc import (CORRECTED_INTRO, DESIGN_COLUMNS, MC_COLUMNS, SECTIONS,
                                       VERDICT_HEADER, _cell, _corrected, _finding_verdict,
                                       _witness_pairs, constant_table, corrected_theorems,
-                                      findings, fmt_margin, fmt_outward,
+                                      finding_text, findings, fmt_margin, fmt_outward,
                                       incomplete_warning, inputs_summary, monte_carlo_rows,
-                                      provenance_rows, rigor_text, short, summary_line)
+                                      no_findings_line, provenance_rows, rigor_text, short,
+                                      summary_line)
+from verify.report.report_inputs import inputs_html
 
 __all__ = ["html_page", "latex_table", "verdict_table_html", "design_table_html"]
 
@@ -54,7 +56,13 @@ figcaption { color: var(--muted); font-size: .85rem; }
      reference and coverage are in each claim's section below */
   table.verdicts th:nth-child(2), table.verdicts td:nth-child(2),
   table.verdicts th:nth-child(5), table.verdicts td:nth-child(5) { display: none; }
-  td code, th code { overflow-wrap: anywhere; } }
+  td code, th code { overflow-wrap: anywhere; }
+  figure img { width: 100%; } .matrices figure { flex: 1 1 100%; } }
+details > summary { cursor: pointer; }
+.matrices { display: flex; flex-wrap: wrap; gap: 0 1.5rem; }
+.matrices figure { margin: .3rem 0; } .matrices pre { margin: .2rem 0; font-size: .8rem;
+  overflow-x: auto; background: #f6f8fa; padding: .3rem .5rem; border-radius: 4px; }
+p.edges { font-family: ui-monospace, SFMono-Regular, Menlo, monospace; font-size: .8rem; }
 """
 
 
@@ -90,18 +98,41 @@ def _figure_html(f, inline=True):
         src = f"data:image/png;base64,{data}"
     else:
         src = f"figures/{f.name}.png"
-    return (f'<figure id="fig-{_e(f.name)}"><img src="{src}" alt="{_e(f.title)}" '
-            f'><figcaption><b>{_e(f.title)}.</b> {_e(f.caption)}'
+    # the image links to the full-size file beside the page (figures/ of the report folder):
+    # on a phone the figure is drawn at the page's width, a tap opens it whole
+    return (f'<figure id="fig-{_e(f.name)}"><a href="figures/{_e(f.name)}.png">'
+            f'<img src="{src}" alt="{_e(f.title)}"></a>'
+            f'<figcaption><b>{_e(f.title)}.</b> {_e(f.caption)} '
+            f'<a class="muted" href="figures/{_e(f.name)}.png">full size</a>'
             "</figcaption></figure>")
+
+
+def _claim_id_html(cid):
+    """A claim id that may break after its dots (not inside a word) on a narrow screen."""
+    return "<code>" + "<wbr>.".join(_e(part) for part in cid.split(".")) + "</code>"
+
+
+#: Reasons longer than this open on a click in the tables (the whole text is always there).
+_FOLD = 220
+
+
+def _whole(text, limit=_FOLD):
+    """``text`` whole: short ones as they are, long ones folded behind their first words."""
+    text = " ".join(str(text or "").split())
+    if len(text) <= limit:
+        return _e(text)
+    return (f"<details><summary>{_e(short(text, limit))}</summary>"
+            f"<p>{_e(text)}</p></details>")
 
 
 def verdict_table_html(content, link=True):
     rows = []
     for c in content.claims():
-        cid = (("html", f'<a href="#claim-{_e(c["id"])}"><code>{_e(c["id"])}</code></a>')
-               if link else ("html", f"<code>{_e(c['id'])}</code>"))
+        cid = (("html", f'<a href="#claim-{_e(c["id"])}">{_claim_id_html(c["id"])}</a>')
+               if link else ("html", _claim_id_html(c["id"])))
         rows.append([cid, c.get("ref", ""), _verdict_html(c["verdict"]), rigor_text(c),
-                     short(c.get("coverage", ""), 90), fmt_margin(c), short(c.get("reason", ""))])
+                     ("html", _whole(c.get("coverage", ""), 90)), fmt_margin(c),
+                     ("html", _whole(c.get("reason", "")))])
     return _html_table(VERDICT_HEADER, rows, numeric=(5,), table_class="verdicts")
 
 
@@ -119,6 +150,7 @@ def html_page(content, inline_figures=True):
              (f'<p class="warning">{_e(incomplete_warning(content))}</p>'
               if incomplete_warning(content) else ""),
              _html_table(("input", "value"), inputs_summary(doc)), _findings_html(content),
+             inputs_html(doc, content.figures, lambda f: _figure_html(f, inline_figures)),
              _corrected_theorems_html(content),
              '<h2 id="verdicts">Verdicts</h2>', verdict_table_html(content),
              '<p class="muted">Margin: (rhs - lhs) / |rhs| at the worst case (positive: holds by '
@@ -148,11 +180,11 @@ def html_page(content, inline_figures=True):
 def _findings_html(content):
     found = findings(content)
     if not found:
-        return "<p>Every claim holds or does not apply.</p>"
+        return f"<p>{_e(no_findings_line(content))}</p>"
     items = "".join(
-        f'<li><a href="#claim-{_e(c["id"])}"><code>{_e(c["id"])}</code></a> '
+        f'<li><a href="#claim-{_e(c["id"])}">{_claim_id_html(c["id"])}</a> '
         f'<span class="verdict {_e(c["verdict"])}">{_e(_finding_verdict(c))}</span> '
-        f'<span class="muted">({_e(c.get("ref", ""))})</span>: {_e(short(c.get("reason"), 300))}'
+        f'<span class="muted">({_e(c.get("ref", ""))})</span>: {_whole(finding_text(c), 300)}'
         "</li>" for c in found)
     return f'<h2 id="findings">Findings</h2><ul>{items}</ul>'
 

@@ -9,6 +9,7 @@ from collections import defaultdict
 import numpy as np
 
 from verify.report.figure_files import new_figure, save_figure
+from verify.report.report_doc import HYPOTHESIS_FAILS, hypothesis_failed
 
 __all__ = ["summary_rows", "summary_table", "failed_rows", "h2_figures", "write_sweep_dir",
            "markdown"]
@@ -21,15 +22,16 @@ MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
 def _shown(verdict, claim):
-    """A hypothesis that fails is not_applicable in the results; the summary says 'fails'."""
-    return "fails" if claim.startswith("cond.") and verdict == "not_applicable" else verdict
+    """A hypothesis that fails is not_applicable in the results; the summary says so in the
+    words every report uses (``report_doc.HYPOTHESIS_FAILS``)."""
+    return HYPOTHESIS_FAILS if hypothesis_failed(claim, verdict) else verdict
 
 
 def _synchronizes(verdicts):
     """yes when every *.sync claim holds, no when one is violated or the spanning tree fails,
     ? otherwise (or when no sync claim ran)."""
     sync = {c: v for c, v in verdicts.items() if c.endswith(".sync")}
-    if "fails" in verdicts.get("cond.spanning_tree", {}):
+    if HYPOTHESIS_FAILS in verdicts.get("cond.spanning_tree", {}):
         return "no (no spanning tree)"
     if any("violated" in v for v in sync.values()):
         return "no"
