@@ -108,3 +108,26 @@ def test_reproduce_from_python_gives_differences_not_exit_codes(tmp_path, notebo
     bad.write_text("not json")
     with pytest.raises(InputError):
         verify.reproduce_baseline(bad)
+
+
+def test_models_as_dicts_and_tuples_of_arrays():
+    # issue 21: numpy arrays and dicts accepted as models, the same model as from a file
+    import numpy as np
+
+    import verify
+
+    paper = verify.load_model("paper")
+    as_dict = verify.load_model({"A": np.asarray(paper.A), "B": paper.B, "C": paper.C,
+                                 "E": paper.E, "name": "mine"})
+    as_tuple = verify.load_model((paper.A, paper.B, paper.C, paper.E))
+    for m in (as_dict, as_tuple):
+        assert all(np.array_equal(getattr(m, k), getattr(paper, k)) for k in "ABCE")
+    assert as_dict.name == "mine"
+    res = verify.compute_norms(model=as_tuple, graphs=["paper-N3"], rho=[4.0],
+                               delta=0.0004, protocols=["full"])
+    assert abs(res.records[0]["h2_xbar"] - 1.8727313037912) < 1e-9
+    # negative controls: a missing E, a short tuple
+    with pytest.raises(InputError, match="E"):
+        verify.load_model({"A": paper.A, "B": paper.B})
+    with pytest.raises(InputError, match="^model: expected a tuple"):
+        verify.load_model((paper.A, paper.B))

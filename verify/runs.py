@@ -34,10 +34,13 @@ def load_model(spec="paper", m=None):
 
     Parameters
     ----------
-    spec : str, path-like, AgentModel or control.StateSpace
+    spec : str, path-like, AgentModel, control.StateSpace, dict or tuple
         For a StateSpace ``(A, [B E], C, 0)``: ``m`` says how many of its inputs are the
         control u (the rest are the disturbances w); without ``m`` every input is u and the
-        disturbance enters where the control does (E = B, as in the paper's example).
+        disturbance enters where the control does (E = B, as in the paper's example). A dict
+        has the keys of a model file (``A``, ``B``, ``C`` optional, ``E``, ``name``
+        optional; numpy arrays or nested lists); a tuple is ``(A, B, C, E)`` (C may be
+        None: C = I).
     m : int, optional
         Only for a StateSpace.
 
@@ -58,6 +61,13 @@ def load_model(spec="paper", m=None):
         return AgentModel.from_statespace(spec, m)
     if m is not None:
         raise InputError("m", "only for a control.StateSpace model")
+    if isinstance(spec, dict):
+        return AgentModel.from_dict(spec)
+    if isinstance(spec, tuple):
+        if len(spec) != 4:
+            raise InputError("model", f"expected a tuple (A, B, C, E), got {len(spec)} "
+                             "item(s)")
+        return AgentModel.from_matrices(*spec, name="custom")
     return _load(spec)
 
 
