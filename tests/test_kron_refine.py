@@ -144,3 +144,13 @@ def test_precision_needed_grows_with_the_amplification():
     d2, name = kron_refine.precision_needed(1e3, 1e-3)
     assert d1 < d2 and d2 == 22 and name == "double-double"
     assert kron_refine.precision_needed(1e30, 1e-3)[1].startswith("multiprecision")
+
+
+def test_refinement_skipped_when_memory_is_short(monkeypatch):
+    # too little free memory for the longdouble copies: no refinement, and the refusal says
+    # why (rather than a process killed for memory)
+    kl = _loop("path:60")
+    monkeypatch.setattr(kron_norms, "available_memory", lambda: 10**6)
+    with pytest.raises(UntrustworthyError, match="not refined: extended-precision "
+                                                 "refinement needs about"):
+        kron_norms.structured_h2(kl, max_relative_error=1e-8)

@@ -370,6 +370,9 @@ def _certificate_traces(kl, sf, tol, refine=None):
 
 #: Refined, the certificate solve's residual is pushed below this (its factor 1 / (1 - r)).
 CERTIFICATE_REFINE = 0.05
+#: Refinement holds the candidate in longdouble beside its float64 copy, the residual and the
+#: correction: about this many times one solve's ``footprint``.
+REFINE_MEMORY = 3
 
 
 def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certificate=None,
@@ -413,6 +416,12 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
     if _acceptable(first, max_relative_error) or not refine:
         del W
         return _checked(first, max_relative_error)
+    need, free = REFINE_MEMORY * footprint(kl), available_memory()
+    if free is not None and need > free:
+        del W
+        first.details["refined"] = (f"not refined: extended-precision refinement needs about "
+                                    f"{need / 2**30:.1f} GB, {free / 2**30:.1f} GB free")
+        return _checked(first, max_relative_error, note=first.details["refined"])
     # the float64 bound is too wide: refine both solves, the Gramian only as far as needed
     ref = kron_refine.refine(kl, sf, W)
     del W
@@ -484,11 +493,12 @@ def _acceptable(h, max_relative_error):
     return np.isfinite(h.upper) and h.relative_error <= max_relative_error
 
 
-def _checked(h, max_relative_error, refinement=None, certificate_residual=None):
+def _checked(h, max_relative_error, refinement=None, certificate_residual=None, note=None):
     """``h`` if its bound is narrow enough, else UntrustworthyError with the reason."""
     if _acceptable(h, max_relative_error):
         return h
-    tried = f"; {refinement.describe()}" if refinement is not None else ""
+    tried = (f"; {refinement.describe()}" if refinement is not None else
+             f"; {note}" if note else "")
     if not np.isfinite(h.upper):
         r_Y = h.details["residual_Y"]
         digits, name = kron_refine.precision_needed(r_Y if certificate_residual is None
