@@ -67,7 +67,7 @@ class _Collector(html.parser.HTMLParser):
         super().__init__()
         self.stack, self.errors, self.images, self.text = [], [], [], []
 
-    VOID = {"meta", "img", "br", "hr", "link", "input"}
+    VOID = {"meta", "img", "br", "hr", "link", "input", "wbr"}
 
     def handle_starttag(self, tag, attrs):
         if tag == "img":
@@ -96,8 +96,9 @@ def test_html_is_well_formed_self_contained_and_shows_every_verdict(content):
                                       for i in p.images)
     assert not re.search(r'(src|href)="(https?:|//)', page)  # nothing fetched: opens offline
     text = " ".join(p.text)
+    glued = "".join(p.text)            # an id breaks after its dots (<wbr>), not in words
     for c in content.claims():
-        assert c["id"] in text and c["verdict"] in text
+        assert c["id"] in glued and c["verdict"] in text
     assert "<tag>" not in page and "&lt;tag&gt;" in page  # reasons are escaped
     assert 'name="viewport"' in page and "@media print" in page
     assert page.count('<table class="verdicts">') == 1  # the phone styles find it
