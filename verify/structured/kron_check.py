@@ -145,7 +145,7 @@ def to_original(kl, sf, X):
 
 def _mixed(row, Z):
     """Re(sum_{p', q'} row[p' n_t + q'] Z[p', q']), k x k."""
-    ns, nt, k = Z.shape[0], Z.shape[1], Z.shape[2]
+    nt, k = Z.shape[1], Z.shape[2]
     acc = np.zeros((k, k))
     for idx, c in enumerate(row):
         if c == 0:
