@@ -56,8 +56,12 @@ figcaption { color: var(--muted); font-size: .85rem; }
      reference and coverage are in each claim's section below */
   table.verdicts th:nth-child(2), table.verdicts td:nth-child(2),
   table.verdicts th:nth-child(5), table.verdicts td:nth-child(5) { display: none; }
-  td code, th code { overflow-wrap: anywhere; }
+  /* a claim id breaks only after its dots (<wbr>), never letter by letter; the reason
+     column keeps a readable width and the table scrolls sideways */
+  td code, th code { overflow-wrap: normal; word-break: keep-all; }
+  table.verdicts td:nth-child(7) { min-width: 15rem; }
   figure img { width: 100%; } .matrices figure { flex: 1 1 100%; } }
+figure[id^="fig-graph-"] img { max-width: 22rem; }
 details > summary { cursor: pointer; }
 .matrices { display: flex; flex-wrap: wrap; gap: 0 1.5rem; }
 .matrices figure { margin: .3rem 0; } .matrices pre { margin: .2rem 0; font-size: .8rem;
