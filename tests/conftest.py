@@ -25,6 +25,33 @@ def one_blas_thread():
 
 
 @pytest.fixture
+def no_work(monkeypatch):
+    """Fail the test if any work starts (for checks that must refuse before it: an output
+    path, a usage error): the selection is not even built."""
+    from verify import api, cli
+
+    def boom(*a, **k):
+        raise AssertionError("computation started before the input was checked")
+
+    monkeypatch.setattr(cli, "selection_from", boom)
+    monkeypatch.setattr(cli.claims, "run_claims", boom)
+    monkeypatch.setattr(api, "run", boom)
+    monkeypatch.setattr("verify.sweep.run_sweep", boom)
+
+
+@pytest.fixture
+def no_claims(monkeypatch):
+    """Fail the test if a claim, a norm, a design or a sweep task is computed (the selection
+    may be built: it is where most flags are parsed)."""
+    def boom(*a, **k):
+        raise AssertionError("computation started on bad input")
+
+    for target in ("verify.claims.run_claims", "verify.claims.records.norms_record",
+                   "verify.design.design", "verify.sweep.run_sweep"):
+        monkeypatch.setattr(target, boom)
+
+
+@pytest.fixture
 def paper():
     from verify.systems.model import builtin_model
     return builtin_model("paper")

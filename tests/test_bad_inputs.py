@@ -213,17 +213,6 @@ ENV_CASES = [
 ]
 
 
-@pytest.fixture
-def no_work(monkeypatch):
-    """A bad input must be refused before any claim, norm, design or sweep task runs."""
-    def boom(*a, **k):
-        raise AssertionError("computation started on bad input")
-
-    for target in ("verify.claims.run_claims", "verify.claims.records.norms_record",
-                   "verify.design.design", "verify.sweep.run_sweep"):
-        monkeypatch.setattr(target, boom)
-
-
 def test_every_broken_file_differs_from_the_good_one():
     assert all(text != MODEL for text in FILES.values())
 
@@ -258,7 +247,7 @@ def _check(argv, field, tmp_path, capsys):
 @pytest.mark.parametrize("argv, field", CASES, ids=[" ".join(a)[:60] or "empty"
                                                     for a, _ in CASES])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(argv, field, tmp_path, capsys,
-                                                         no_work):
+                                                         no_claims):
     if any(a.startswith(("/proc", "/sys")) for a in argv) and not (
             os.path.isdir("/proc/self") and os.path.isdir("/sys/kernel")):
         pytest.skip("needs Linux /proc and /sys")
@@ -266,7 +255,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(argv, field, tmp_path, 
 
 
 @pytest.mark.parametrize("env, argv, field", ENV_CASES)
-def test_bad_environment_is_one_line_exit_2(env, argv, field, tmp_path, capsys, no_work,
+def test_bad_environment_is_one_line_exit_2(env, argv, field, tmp_path, capsys, no_claims,
                                             monkeypatch):
     for key, value in env.items():
         monkeypatch.setenv(key, value)

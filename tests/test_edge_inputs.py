@@ -36,29 +36,6 @@ def one_line(err, start):
     return lines[0]
 
 
-@pytest.fixture
-def no_work(monkeypatch):
-    """Fail the test if any computation starts."""
-    def boom(*a, **k):
-        raise AssertionError("computation started before the output path was checked")
-
-    monkeypatch.setattr(cli, "selection_from", boom)
-    monkeypatch.setattr(cli.claims, "run_claims", boom)
-    monkeypatch.setattr(api, "run", boom)
-    monkeypatch.setattr("verify.sweep.run_sweep", boom)
-
-
-@pytest.fixture
-def no_claims(monkeypatch):
-    """Fail the test if a claim, a norm, a design or a sweep task is computed."""
-    def boom(*a, **k):
-        raise AssertionError("computation started before the input was checked")
-
-    for target in ("verify.claims.run_claims", "verify.claims.records.norms_record",
-                   "verify.design.design", "verify.sweep.run_sweep"):
-        monkeypatch.setattr(target, boom)
-
-
 # ----------------------------------------------------------------------------- output paths
 
 

@@ -142,16 +142,6 @@ def one_error_line(err, field):
     return lines[0]
 
 
-@pytest.fixture
-def no_work(monkeypatch):
-    """Fail the test if any computation starts."""
-    def boom(*a, **k):
-        raise AssertionError("computation started before the output path was checked")
-
-    monkeypatch.setattr(cli, "selection_from", boom)
-    monkeypatch.setattr(cli.claims, "run_claims", boom)
-
-
 @pytest.mark.parametrize("command", ["run", "norms"])
 def test_json_path_is_a_directory(tmp_path, command, no_work):
     for target in (str(tmp_path), str(tmp_path / "new") + os.sep):
