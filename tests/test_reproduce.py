@@ -445,3 +445,33 @@ def test_paper_default_baseline_reproduces():
     out, err = io.StringIO(), io.StringIO()
     rc = R.main(PAPER_DEFAULT, out, err)
     assert rc == 0, out.getvalue()
+
+
+def test_shipped_baselines_by_name():
+    # issue 21: `verify reproduce --baseline ci` in any install (package data verify.baselines,
+    # or tests/baselines/ of a source checkout in editable mode)
+    import json
+    from pathlib import Path
+
+    from verify.report import reproduce as rep
+
+    here = Path(__file__).parent / "baselines"
+    for name in rep.SHIPPED:
+        assert rep.load_baseline(name) == json.loads((here / f"{name}.json").read_text())
+    with pytest.raises(InputError, match="shipped baseline's name"):
+        rep.load_baseline("cii")
+
+
+def test_every_package_is_installed():
+    # pyproject lists the packages by hand (for the package-dir of verify.baselines): a new
+    # subpackage missing from the list would be left out of a wheel
+    import tomllib
+    from pathlib import Path
+
+    import setuptools
+
+    root = Path(__file__).resolve().parents[1]
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+                 ["packages"])
+    found = {p for p in setuptools.find_packages(root, include=["verify*", "proofs*"])}
+    assert found <= listed and listed - found == {"verify.baselines"}

@@ -30,6 +30,7 @@ from verify.report.reproduce_compare import (ABSOLUTE_FLOOR, DEFAULT_TOLERANCE, 
 __all__ = ["RELATIVE_FLOOR", "ABSOLUTE_FLOOR", "REPRODUCE_KEY", "DEFAULT_TOLERANCE", "SCHEMA",
            "SIDES", "Difference", "Tolerance", "with_reproduce_tolerance", "claim_tolerance",
            "margin_tolerance", "tolerance_slack", "load_baseline", "check_document",
+           "shipped_baseline", "SHIPPED",
            "selection_from_inputs", "rerun", "compare", "provenance_notes", "reproduce", "main"]
 
 _CASE_ORIGINS = ("paper", "sweep", "user")
@@ -38,6 +39,26 @@ _CASE_ORIGINS = ("paper", "sweep", "user")
 
 
 # ----------------------------------------------------------------------------- inputs
+
+#: The baselines shipped with the toolkit, by name (tests/baselines/NAME.json in the source,
+#: installed as the package data ``verify.baselines``).
+SHIPPED = ("ci", "paper-default")
+
+
+def shipped_baseline(name):
+    """The path of a shipped baseline: the installed package data, or, in a source checkout
+    installed in editable mode (where ``verify.baselines`` is not importable), the file in
+    tests/baselines/ beside the package."""
+    from importlib import resources
+
+    try:
+        found = resources.files("verify.baselines") / f"{name}.json"
+        if found.is_file():
+            return Path(str(found))
+    except (ModuleNotFoundError, TypeError):
+        pass
+    return Path(__file__).resolve().parents[2] / "tests" / "baselines" / f"{name}.json"
+
 
 def load_baseline(path):
     """Read and check a baseline results document.
@@ -59,9 +80,12 @@ def load_baseline(path):
     """
     text = os.fspath(path) if isinstance(path, os.PathLike) else str(path)
     p = Path(text)
+    if not p.exists() and text in SHIPPED:
+        p = shipped_baseline(text)
     if not p.is_file():
         what = "a directory" if p.is_dir() else "no such file"
-        raise InputError("--baseline", f"expected a results.json file, got {text!r} ({what})")
+        raise InputError("--baseline", f"expected a results.json file or a shipped baseline's "
+                         f"name ({', '.join(SHIPPED)}), got {text!r} ({what})")
     try:
         raw = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
