@@ -101,7 +101,8 @@ def build_parser():
     rpr = sub.add_parser("reproduce", help="re-run what a results.json recorded and compare "
                          "verdicts and values within the recorded tolerances")
     rpr.add_argument("--baseline", metavar="FILE", required=True,
-                     help="a results.json (verify run --json, or a report's)")
+                     help="a results.json (verify run --json, or a report's), or a shipped "
+                     "baseline's name: ci, paper-default")
     rpr.add_argument("-q", "--quiet", action="store_true",
                      help="print only the differences")
     rpr.add_argument("--json", metavar="PATH", help="also write the new run's results "
