@@ -32,3 +32,13 @@ def test_str_of_norms_is_the_norms_table():
                          "--protocol", "full", "-q")
     assert code == 0 and str(res).strip() == printed.strip()
     assert "1.87273" in str(res)      # Protocol 1's H2 on paper-N3 at rho = 4
+
+
+def test_str_of_a_report_is_what_the_command_prints_after_the_table(tmp_path):
+    run = verify.run(graphs=["paper-N3"], claims="cond.*", rho=[4])
+    rep = verify.make_report(run, out=tmp_path / "r", gamma=[])
+    assert str(rep).startswith(f"report written to {rep.out}/: results.json")
+    code, printed = _cli("report", "--graph", "paper-N3", "--claims", "cond.*", "--rho", "4",
+                         "--gamma", "none", "-q", "--out", str(tmp_path / "r2"))
+    assert code == 0 and printed.strip().endswith(
+        str(rep).replace(str(rep.out), str((tmp_path / "r2").absolute())))

@@ -230,6 +230,13 @@ class ReportResult:
                 "exit_code": self.exit_code,
                 "figures": [f.to_dict() for f in self.content.figures]}
 
+    def __str__(self):
+        """What ``verify report`` prints after the table."""
+        from verify.report import report_doc
+
+        return (f"report written to {self.out}/: {', '.join(report_doc.REPORT_FILES)} and "
+                f"{len(self.content.figures)} figures in figures/ (PNG and SVG)")
+
     def __repr__(self):
         return f"<ReportResult {self.out}: {len(self.content.figures)} figures; " \
                f"{self.run.counts()}>"

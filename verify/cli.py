@@ -263,7 +263,6 @@ def cmd_run(args, out):
 
 def cmd_report(args, out):
     from verify import api
-    from verify.report import report_doc
     from verify.report import report_folder
 
     report_folder.check_report_dir(args.out)
@@ -272,9 +271,7 @@ def cmd_report(args, out):
     run = _print_table(lambda **kw: api.run(selection, command=_command(), **kw), out,
                        args.verbose, args.quiet)
     rep = api.make_report(run, out=args.out, gamma=gammas, quiet=args.quiet)
-    out.write(f"\nreport written to {rep.out}/: "
-              f"{', '.join(report_doc.REPORT_FILES)} and {len(rep.content.figures)} figures "
-              "in figures/ (PNG and SVG)\n")
+    out.write(f"\n{rep}\n")
     return rep.exit_code
 
 

@@ -411,8 +411,10 @@ def count_solutions_at(a, G, q, bits, stabilizing_definite=None):
             except (ValueError, ZeroDivisionError) as exc:
                 failure = exc
         if E is None:
-            return {"decided": False, "reason": f"the Hamiltonian's eigenvalues are not "
-                                                f"isolated ({failure})"}
+            # flint's own words ("try higher prec, multiple=True") are its API's, not a reason
+            return {"decided": False, "reason": "the Hamiltonian's eigenvalues could not be "
+                                                "isolated in ball arithmetic at this precision "
+                                                f"({type(failure).__name__} from python-flint)"}
         partner, conj = [], []
         for i, lam in enumerate(E):
             hits = [j for j, mu in enumerate(E) if mu.overlaps(-lam.conjugate())]
