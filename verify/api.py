@@ -258,7 +258,7 @@ DEFAULT_REPORT_GAMMA = (0.1, 0.01)
 def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=True,
            command=None, **kwargs):
     """Run the claims (or take a :class:`RunResult`) and write a report folder: results.json,
-    report.md, a self-contained report.html, claims.tex and figures/*.png, *.svg.
+    report.md, a self-contained report.html, claims.tex and ``figures/`` (PNG and SVG).
 
     Parameters
     ----------
