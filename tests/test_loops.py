@@ -181,3 +181,27 @@ def test_simulate_command_checks_its_folder_first(tmp_path, capsys):
     code, _ = _cli("simulate", "--graph", "paper-N3", "--out", str(busy))
     assert code == 2 and capsys.readouterr().err.startswith("error: --out:")
     assert [p.name for p in busy.iterdir()] == ["mine.txt"]
+
+
+def test_export_names_one_graph_and_notes_a_missing_spanning_tree(tmp_path, capsys):
+    code, text = _cli("export", "--graph", "nospan:5:1", "--out", str(tmp_path / "l.npz"))
+    assert code == 0 and "note: graph nospan:5:1 has no directed spanning tree" in text
+    from verify.report import readable_mode
+
+    # the mode a report's files get (mkstemp's would be private)
+    assert (tmp_path / "l.npz").stat().st_mode & 0o777 == readable_mode()
+    code, _ = _cli("export", "--graph", "ring:4", "--graph", "ring:5", "--out",
+                   str(tmp_path / "m.npz"))
+    assert code == 2 and "expected one graph, got 2" in capsys.readouterr().err
+    assert not (tmp_path / "m.npz").exists()
+    # negative control: a graph with a spanning tree has no such note
+    code, text = _cli("export", "--graph", "ring:4", "--out", str(tmp_path / "r.npz"))
+    assert code == 0 and "note:" not in text
+
+
+def test_simulate_says_which_rho_it_leaves_out(tmp_path):
+    code, text = _cli("simulate", "--model", "double-integrator", "--graph", "ring:4",
+                      "--rho", "2,3,4,5", "--out", str(tmp_path / "s"))
+    assert code == 0 and "not drawn: 3" in text
+    doc = json.loads((tmp_path / "s" / "simulate.json").read_text())
+    assert "not drawn: 3" in doc["notes"][0]

@@ -42,3 +42,14 @@ def test_str_of_a_report_is_what_the_command_prints_after_the_table(tmp_path):
                          "--gamma", "none", "-q", "--out", str(tmp_path / "r2"))
     assert code == 0 and printed.strip().endswith(
         str(rep).replace(str(rep.out), str((tmp_path / "r2").absolute())))
+
+
+def test_verbose_table_is_not_garbled():
+    # a regression found by a new user: with -v the rows wrap over several lines, and the
+    # table's tail was cut by a line count, repeating rows
+    code, printed = _cli("run", "--graph", "paper-N3", "--claims", "cond.*", "--rho", "4",
+                         "-v", "-q")
+    starts = [line.split()[0] for line in printed.splitlines()
+              if line.startswith("cond.")]
+    assert sorted(starts) == sorted(set(starts)) and len(starts) == 6
+    assert printed.count(" claims: ") == 1

@@ -123,8 +123,8 @@ def build_parser():
     exp = sub.add_parser("export", help="one closed loop's matrices (A, B, C, D, signal "
                          "names) as .mat, .npz or .json, for MATLAB and other tools")
     exp.add_argument("--model", default="paper", help="built-in name or file (default: paper)")
-    exp.add_argument("--graph", default="paper-N3", help="built-in name, family or file "
-                     "(default: %(default)s)")
+    exp.add_argument("--graph", action="append", help="built-in name, family or file "
+                     "(one; default: paper-N3)")
     exp.add_argument("--protocol", choices=["full", "partial"], default="full",
                      help="full (Protocol 1) or partial (Protocol 2; default: %(default)s)")
     exp.add_argument("--rho", default="4", help="one rho > 0 (default: %(default)s)")
@@ -232,9 +232,8 @@ def _print_table(run_selected, table, verbose, quiet):
     table.write(report.table_header() + "\n")
     run = run_selected(on_result=lambda r: progress.write(
         report.format_row(r, verbose=verbose) + "\n", table), quiet=quiet)
-    # the rows are printed as decided; the rest is RunResult.table's tail (str(run) is all)
-    rows = len(report.table_header().split("\n")) + len(run.results)
-    table.write("\n".join(run.table(verbose).split("\n")[rows:]) + "\n")
+    # the rows are printed as decided; then RunResult.table's tail (str(run) is the whole)
+    table.write(run.table_tail(verbose) + "\n")
     return run
 
 
@@ -355,7 +354,11 @@ def cmd_export(args, out):
     rhos = parse_rho_list(args.rho)
     if len(rhos) != 1:
         raise InputError("--rho", f"expected one number, got {args.rho!r}")
-    lm = loops.loop_matrices(args.model, args.graph, args.protocol, rhos[0],
+    graphs = args.graph or ["paper-N3"]
+    if len(graphs) != 1:
+        raise InputError("--graph", f"export writes one loop: expected one graph, got "
+                         f"{len(graphs)}")
+    lm = loops.loop_matrices(args.model, graphs[0], args.protocol, rhos[0],
                              parse_delta(args.delta), args.output)
     loops.export_loop(lm, args.out)
     info = lm.info
@@ -363,6 +366,8 @@ def cmd_export(args, out):
               f"{lm.C.shape[0]} outputs ({info['protocol']}, {info['graph']}, rho = "
               f"{info['rho']:g}" + (f", delta = {info['delta']:.6g}" if "delta" in info else "")
               + f", output {info['output']})\n")
+    if info.get("note"):
+        out.write(f"note: {info['note']}\n")
     return 0
 
 

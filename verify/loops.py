@@ -163,6 +163,11 @@ def loop_matrices(model="paper", graph="paper-N3", protocol="full", rho=4.0, del
         if spec != "auto":
             _admissible(ws, rho, float(spec))
         info.update(delta=float(d), delta_how=how)
+    from verify.numerics.conditions import spanning_tree
+
+    if spanning_tree(graph).holds is False:
+        info["note"] = (f"graph {graph.name} has no directed spanning tree: the theorems do "
+                        "not apply, and the sync-error loop is stable only if A is Hurwitz")
     loop = ws.loop(protocol, graph, rho, d)
     w = model.E.shape[1]
     inputs = _names("w", range(1, N + 1), w)
@@ -243,6 +248,9 @@ def export_loop(lm, path, fmt=None):
     os.close(fd)
     try:
         _write(lm, tmp, fmt)
+        from verify.report import readable_mode
+
+        os.chmod(tmp, readable_mode())      # mkstemp makes it private; a report file is not
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -287,7 +287,13 @@ class RunResult:
 
         lines = [_report.table_header()]
         lines += [_report.format_row(r, verbose=verbose) for r in self.results]
-        lines += list(_report.table_notes(self.results, verbose=verbose))
+        return "\n".join(lines + [self.table_tail(verbose)])
+
+    def table_tail(self, verbose=False):
+        """What follows the rows: the notes, the counts and the rigor line."""
+        from verify import report as _report
+
+        lines = list(_report.table_notes(self.results, verbose=verbose))
         lines += ["", f"{len(self.results)} claims: {_report.verdict_counts(self.results)} "
                       f"({self.seconds:.1f} s)", _report.rigor_counts(self.results)]
         return "\n".join(lines)

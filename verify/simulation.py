@@ -29,6 +29,7 @@ class SimulationResult:
     out: Path
     figures: list
     skipped: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
 
     def __str__(self):
         lines = [f"{len(self.figures)} figure(s) in {self.out}"]
@@ -38,6 +39,7 @@ class SimulationResult:
                 lines.append(f"    rho = {row['rho']:g}, delta = {row['delta']:.4g}: RMS of "
                              f"||x-bar|| {row['rms_xbar']:.4g} vs H2 {row['h2_xbar']:.4g}")
         lines += [f"  skipped {name}: {why}" for name, why in self.skipped]
+        lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
 
@@ -56,7 +58,8 @@ def _skipped(ws, figures):
         elif g.N > FIGURE_MAX_N:
             why = f"N = {g.N} > {FIGURE_MAX_N} (the panels draw every agent)"
         elif spanning_tree(g).holds is False:
-            why = "no directed spanning tree: these agents cannot synchronize"
+            why = ("no directed spanning tree: the theorems do not apply (and unless A is "
+                   "Hurwitz no protocol synchronizes these agents)")
         else:
             why = "a loop could not be built or its norms not certified (see verify run)"
         out.append((g.name, why))
@@ -90,12 +93,14 @@ def simulate(sel, out):
     try:
         figures = paper_figures(ws, stage, seed=sel.seed)
         skipped = _skipped(ws, figures)
+        notes = _notes(ws)
         (stage / "simulate.json").write_text(json.dumps({
             "schema": "verify.simulate/1", "model": ws.model.name,
             "figures": [{"name": r.name, "title": r.title, "caption": r.caption,
                          "files": {k: p.name for k, p in r.files.items()},
                          "data": r.data} for r in figures],
-            "skipped": [{"graph": g, "reason": why} for g, why in skipped]},
+            "skipped": [{"graph": g, "reason": why} for g, why in skipped],
+            "notes": notes},
             indent=1, default=_plain), encoding="utf-8")
         (stage / "simulate.md").write_text(_markdown(ws, figures, skipped), encoding="utf-8")
         target = swap_folder(stage, out, "verify simulate")
@@ -106,7 +111,23 @@ def simulate(sel, out):
         raise
     for rec in figures:
         rec.files.update({k: target / p.name for k, p in rec.files.items()})
-    return SimulationResult(target, figures, skipped)
+    return SimulationResult(target, figures, skipped, notes)
+
+
+def _notes(ws):
+    """What the selection asked for and the panels do not draw (more than three rho)."""
+    from verify.report.figures_paper import example_cases, is_paper_model
+
+    if is_paper_model(ws.model):
+        return []
+    asked = sorted({c.rho for c in ws.selection.cases if c.origin == "user"})
+    drawn = sorted({r for r, _ in example_cases(ws)})
+    left = [r for r in asked if r not in drawn]
+    if not left:
+        return []
+    return [f"at most three rho are drawn (the smallest, the middle, the largest, of those "
+            f"with a Q_rho): {', '.join(f'{r:g}' for r in drawn)}; not drawn: "
+            f"{', '.join(f'{r:g}' for r in left)}"]
 
 
 def _plain(value):

@@ -123,8 +123,8 @@ def hypothesis_failed(claim_id, verdict):
 
 #: What a failed hypothesis means for the agents, where the paper's necessity says it.
 CONSEQUENCES = {
-    "cond.spanning_tree": "these agents cannot synchronize (without a directed spanning "
-                          "tree no protocol synchronizes them: nec.spanning_tree)",
+    "cond.spanning_tree": "the theorems do not apply, and unless A is Hurwitz no protocol "
+                          "synchronizes these agents (nec.spanning_tree)",
 }
 
 #: The claim fields a reader reads as prose (labels and citation keys named there).
