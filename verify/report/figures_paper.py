@@ -278,7 +278,7 @@ def _caption(graph, cases, sync, runs, pair, seed):
     return (f"Protocol 2 on graph {graph.name} (N = {graph.N}), {delta}. "
             f"(a), (b): no disturbance, rho = {cases[0][0]:g}, random agent states (seed "
             f"{seed}), horizon {sync['horizon']:.3g} s ({SYNC_DECAY:g} slowest decay times; "
-            f"(a) shows the first {STATES_WINDOW_DECAY:g}, where the states merge); "
+            f"(a) shows the first {STATES_WINDOW_DECAY:g}); "
             f"||x-bar|| decays from {sync['xbar_norm'][0]:.3g} to {sync['xbar_norm'][-1]:.2g}. "
             f"(c), (d): from rest under unit-intensity white noise on every agent, one "
             f"Brownian path for rho = {rhos}, horizon {runs[0]['t'][-1]:.3g} s; (c) the pair "
