@@ -8,7 +8,8 @@ one line ``error: internal error: <Type>: <message>``); 2 bad input or usage, as
 re-run matches the baseline, 1 it differs, 2 bad input. design -- 0 done (the table says
 where a target is not met), 2 bad input. sweep -- 0 completed (the verdicts are in its
 rows), 2 bad input, 4 a task failed inside the toolkit (named in the output; the other tasks
-are recorded). Output paths are checked before any work. Ctrl-C: one line ``interrupted``,
+are recorded). simulate, export -- 0 written (simulate names the graphs it skips), 2 bad
+input. Output paths are checked before any work. Ctrl-C: one line ``interrupted``,
 exit 130, nothing half-written, in every command.
 
 Every command is a thin layer over :mod:`verify.api`.
