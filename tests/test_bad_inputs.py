@@ -87,6 +87,8 @@ CASES = [
     (["run", "--explain", "nosuch.*"], "--explain"),
     (["norms", "--what", "bogus"], "--what"),
     (["norms", "--what", ""], "--what"),
+    (["norms", "--what", "h2,h2"], "--what"),
+    (["design", "--gamma", "0.1,0.1"], "--gamma"),
     # --gamma
     (["design", "--gamma", "0"], "--gamma"),
     (["design", "--gamma", "-1"], "--gamma"),

@@ -699,3 +699,15 @@ def test_a_certified_verdict_on_a_numerical_hypothesis_is_numerical(registry):
     registry.update({"cond.x": cond2})
     out = {r.claim.id: r for r in claims.run_claims([cond2, t], FakeWorkspace())}
     assert out["t.proved"].rigor is Rigor.CERTIFIED
+
+
+def test_witness_numbers_are_python_numbers():
+    # issue 21: a witness read from the API prints 0.5, not np.float64(0.5)
+    import numpy as np
+
+    from verify.claims import Result, Rigor, Verdict
+
+    r = Result(claim=None, verdict=Verdict.VIOLATED, rigor=Rigor.NUMERICAL, reason="",
+               witness={"lhs": np.float64(0.5), "cases": [np.int64(3), (np.float32(2.0),)],
+                        "name": "g"})
+    assert repr(r.witness) == "{'lhs': 0.5, 'cases': [3, (2.0,)], 'name': 'g'}"

@@ -178,7 +178,12 @@ def parse_gammas(gamma):
         str(gamma).split(",") if isinstance(gamma, str) else [gamma])
     if not values:
         raise InputError("--gamma", "expected at least one number")
-    return [parse_gamma(g) for g in values]
+    out = [parse_gamma(g) for g in values]
+    twice = sorted({g for g in out if out.count(g) > 1})
+    if twice:
+        # refused as --rho's duplicates are: a typo more often than a wish
+        raise InputError("--gamma", f"expected distinct targets, got {twice[0]:g} twice")
+    return out
 
 
 @api_names

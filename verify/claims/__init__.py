@@ -59,6 +59,17 @@ class Case:
         return out
 
 
+def _plain(value):
+    """``value`` with numpy scalars as Python ones, in dicts, lists and tuples."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if type(value) in (list, tuple):
+        return type(value)(_plain(v) for v in value)
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
 @dataclass
 class Result:
     """The outcome of one claim on one selection."""
@@ -79,6 +90,12 @@ class Result:
     #: stated (every rho >= 1, every graph of the selection; a proved witness refutes it),
     #: "cases" when only the evaluated cases are proved. None for a numerical one.
     proof_scope: str | None = None
+
+    def __post_init__(self):
+        # a witness is read by people (the API's ``run[...].witness``): Python numbers, not
+        # np.float64(...) reprs
+        if self.witness is not None:
+            self.witness = _plain(self.witness)
 
     def to_dict(self):
         return {

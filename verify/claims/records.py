@@ -109,6 +109,8 @@ def parse_what(text):
         return None
     items = [t.strip() for t in str(text).split(",") if t.strip()]
     bad = [t for t in items if t not in WHAT]
+    if len(set(items)) != len(items):
+        raise InputError("what", f"expected distinct parts, got {text!r}")
     if bad or not items:
         raise InputError("what", f"expected a comma-separated subset of {', '.join(WHAT)}, "
                                  f"got {text!r}")
