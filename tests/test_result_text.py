@@ -53,3 +53,13 @@ def test_verbose_table_is_not_garbled():
               if line.startswith("cond.")]
     assert sorted(starts) == sorted(set(starts)) and len(starts) == 6
     assert printed.count(" claims: ") == 1
+
+
+def test_not_applicable_claims_are_not_counted_as_unproved():
+    run = verify.run(graphs=["nospan:5:1"], claims="cond.*,thm1.sync,thm1.hurwitz_T2", rho=[4])
+    line = str(run).strip().splitlines()[-1]
+    assert "2 not applicable (a hypothesis fails: nothing to prove)" in line
+    assert "; 0 numerical" in line
+    # negative control: on a graph with a spanning tree nothing is set aside
+    run = verify.run(graphs=["paper-N3"], claims="cond.*,thm1.sync", rho=[4])
+    assert "not applicable" not in str(run).strip().splitlines()[-1]

@@ -431,15 +431,20 @@ def certification_line(result):
 
 def rigor_counts(results):
     """'proofs: 2 symbolic, 9 certified (ball arithmetic); 25 numerical' over the results."""
-    counts = {}
+    counts, idle = {}, 0
     for r in results:
+        if r.rigor.value == "numerical" and r.verdict.value == "not_applicable":
+            idle += 1          # nothing was computed, so nothing is left unproved
+            continue
         counts[r.rigor.value] = counts.get(r.rigor.value, 0) + 1
     cases = sum(1 for r in results if r.rigor.value != "numerical" and r.proof_scope == "cases")
     scope = (f" ({cases} of these for the evaluated cases only, marked '(cases)')" if cases
              else "")
     return (f"proofs: {counts.get('symbolic', 0)} symbolic, {counts.get('certified', 0)} "
             f"certified (ball arithmetic){scope}; {counts.get('numerical', 0)} numerical "
-            "(--explain ID: what could not be proved)")
+            "(--explain ID: what could not be proved)"
+            + (f"; {idle} not applicable (a hypothesis fails: nothing to prove)" if idle
+               else ""))
 
 
 def verdict_counts(results):
