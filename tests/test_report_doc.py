@@ -149,11 +149,31 @@ def test_latex_table_has_one_row_per_claim_and_escapes(content):
     tex = report_html.latex_table(content)
     body = [line for line in tex.splitlines() if line.endswith("\\\\")]
     assert len(body) == len(content.claims()) + 1  # + the header row
-    assert all(line.count(" & ") == 5 for line in body)
-    assert "\\texttt{thm1.bound\\_M}" in tex and "\\textbf{violated}" in tex
+    assert all(line.count(" & ") == 4 for line in body)
+    # an id breaks only after a dot or an underscore
+    assert "\\texttt{thm1.\\allowbreak{}bound\\_\\allowbreak{}M}" in tex
+    assert "\\textbf{violated} (numerical)" in tex
     assert "\\textbar{}" in tex and "\\&" in tex
     assert tex.count("{") == tex.count("}")
-    assert "\\begin{tabular}" in tex and "\\end{tabular}" in tex
+    # it breaks across pages and its columns are fractions of the text width
+    assert "\\begin{longtable}" in tex and "\\end{longtable}" in tex and "\\endhead" in tex
+    assert "cm}" not in tex
+
+
+def test_latex_table_fits_the_text_width(content, tmp_path):
+    # compiled where a LaTeX is installed: no overfull line in the table or the theorems
+    import shutil
+    import subprocess
+
+    if shutil.which("pdflatex") is None:
+        pytest.skip("no pdflatex on this machine")
+    (tmp_path / "claims.tex").write_text(report_html.latex_table(content))
+    (tmp_path / "doc.tex").write_text("\\documentclass{article}\\usepackage{longtable}"
+                                      "\\begin{document}\\input{claims.tex}\\end{document}\n")
+    subprocess.run(["pdflatex", "-interaction=nonstopmode", "doc.tex"], cwd=tmp_path,
+                   capture_output=True, timeout=120)
+    log = (tmp_path / "doc.log").read_text(errors="replace")
+    assert "Output written" in log and "Overfull" not in log
 
 
 def test_provenance_lists_every_package_and_the_seed(content):

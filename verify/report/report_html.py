@@ -262,43 +262,57 @@ def tex_escape(text):
     return "".join(_TEX_SPECIAL.get(ch, ch) for ch in str(text))
 
 
-def latex_table(content, reason_width="6.5cm"):
-    """The verdict table as a LaTeX ``tabular`` a paper can ``\\input`` (standard LaTeX only:
-    no package needed; ``\\small`` and the column widths are easy to change)."""
+def latex_table(content, reason_width="0.26\\linewidth"):
+    """The verdict table as a LaTeX ``longtable`` a paper can ``\\input`` (it needs
+    ``\\usepackage{longtable}``, part of every LaTeX distribution): it breaks across pages
+    with its header repeated, and its columns are fractions of ``\\linewidth``, so it fits
+    the text width of any class."""
     doc = content.doc
     p = doc.get("provenance", {})
     lines = [f"% verdict table written by verify {p.get('verify', '')} "
              f"(git {p.get('git') or 'n/a'}, started {p.get('started', '')})",
              f"% command: {' '.join(p.get('command', []))}",
-             "% the verdict table, then the corrected theorems (after the line '% the corrected",
-             "% theorems'); to put the table in a float, split the file there and use e.g.",
-             "% \\begin{table}\\centering\\input{claims.tex}\\caption{...}\\end{table}",
-             "{\\small",
-             f"\\begin{{tabular}}{{p{{3.2cm}}p{{3.2cm}}llrp{{{reason_width}}}}}",
+             "% needs \\usepackage{longtable}; the verdict table, then the corrected theorems",
+             "% (after the line '% the corrected theorems')",
+             "{\\footnotesize\\setlength{\\tabcolsep}{3pt}",
+             f"\\begin{{longtable}}{{p{{0.2\\linewidth}}p{{0.21\\linewidth}}"
+             f"p{{0.14\\linewidth}}p{{0.09\\linewidth}}p{{{reason_width}}}}}",
              "\\hline",
-             "claim & reference & verdict & rigor & margin & reason \\\\",
-             "\\hline"]
+             "claim & reference & verdict (rigor) & margin & reason \\\\",
+             "\\hline\\endhead",
+             "\\hline\\endfoot"]
     for c in content.claims():
         verdict = tex_escape(c["verdict"].replace("_", " "))
         if c["verdict"] == "violated":
             verdict = f"\\textbf{{{verdict}}}"
-        lines.append(" & ".join([f"\\texttt{{{tex_escape(c['id'])}}}",
-                                 tex_escape(short(c.get("ref", ""), 60)), verdict,
-                                 tex_escape(rigor_text(c)), tex_escape(fmt_margin(c)),
-                                 tex_escape(short(c.get("reason", ""), 160))]) + " \\\\")
-    lines += ["\\hline", "\\end{tabular}}", ""] + latex_corrected_theorems(content)
+        # a claim id may break after a dot or an underscore, not inside a word
+        cid = ".\\allowbreak{}".join(tex_escape(part) for part in c["id"].split("."))
+        cid = cid.replace("\\_", "\\_\\allowbreak{}")
+        lines.append(" & ".join([f"\\texttt{{{cid}}}",
+                                 _breakable(tex_escape(short(c.get("ref", ""), 60))),
+                                 f"{verdict} ({tex_escape(rigor_text(c))})",
+                                 tex_escape(fmt_margin(c)),
+                                 _breakable(tex_escape(short(c.get("reason", ""), 160)))])
+                     + " \\\\")
+    lines += ["\\end{longtable}}", ""] + latex_corrected_theorems(content)
     return "\n".join(lines)
+
+
+def _breakable(tex):
+    """Escaped text that may also break after an underscore (ids inside prose)."""
+    return tex.replace("\\_", "\\_\\allowbreak{}")
 
 
 _TEX_NORM_BOUND = (r"$\|T_{w\bar x}\|_{H_2} < K/\sqrt{\rho}$ and "
                    r"$\|T_{w(x_i - x_j)}\|_{H_2} < K/\sqrt{\rho}$ for every $\rho \ge 1$")
 #: The corrected statements in LaTeX (the plain-text ones are the claims' statements).
 _TEX_STATEMENTS = {
-    "thm1.corrected": (_TEX_NORM_BOUND.replace("K", "M_c") + r", where $M_c = \|\Pi\|\sqrt{(N-1)"
-                       r"\,\mathrm{tr}(P^{-1})}\,(\|X\| + W_2\|B'P\|\,\|BX\|)$"),
+    # the constants displayed: inline, W_c's formula is wider than a column of text
+    "thm1.corrected": (_TEX_NORM_BOUND.replace("K", "M_c") + r", where \[M_c = \|\Pi\|\sqrt{(N-1)"
+                       r"\,\mathrm{tr}(P^{-1})}\,(\|X\| + W_2\|B'P\|\,\|BX\|)\]"),
     "thm2.corrected": (_TEX_NORM_BOUND.replace("K", "W_c") + r" and every admissible $\delta$, "
-                       r"where $W_c = \|\Pi\|\sqrt{(N-1)\,\mathrm{tr}(P^{-1})}\,(\|X\| + "
-                       r"W_2\|B'P\|(\|\bar L\| + \|BX\|))$"),
+                       r"where \[W_c = \|\Pi\|\sqrt{(N-1)\,\mathrm{tr}(P^{-1})}\,(\|X\| + "
+                       r"W_2\|B'P\|(\|\bar L\| + \|BX\|))\]"),
 }
 
 
