@@ -10,6 +10,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 EPS = float(np.finfo(float).eps)
+#: The same for numpy's longdouble (x87 extended: a 64-bit significand on x86-64), the
+#: precision of the residuals of iterative refinement (dense and structured).
+EPS_EXTENDED = float(np.finfo(np.longdouble).eps)
 
 
 @dataclass(frozen=True)

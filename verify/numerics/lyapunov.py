@@ -34,7 +34,7 @@ import warnings
 import numpy as np
 import scipy.linalg as sla
 
-from verify.core.tolerances import DEFAULT, EPS
+from verify.core.tolerances import DEFAULT, EPS, EPS_EXTENDED
 
 __all__ = ["HurwitzCertificate", "hurwitz_certificate", "residual_rounding_bound"]
 
@@ -96,7 +96,6 @@ def residual_rounding_bound(A, Y, rhs_norm):
     return 4 * (n + 2) * EPS * (2 * norm2_upper(A) * norm2_upper(Y) + rhs_norm)
 
 
-EPS_EXTENDED = float(np.finfo(np.longdouble).eps)
 REFINEMENT_STEPS = 4
 
 

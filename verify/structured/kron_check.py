@@ -17,16 +17,19 @@ import scipy.sparse as sp
 
 from verify.structured.kron import block_slice
 from verify.core.threads import wide_blas
-from verify.core.tolerances import EPS
+from verify.core.tolerances import EPS, EPS_EXTENDED
 
 __all__ = ["GraphMatrix", "ExtendedGraphMatrix", "to_original", "to_schur",
-           "original_residual", "block_traces", "EPS_EXTENDED"]
-
-#: The unit roundoff of numpy's longdouble (x87 extended: 64-bit significand on x86-64).
-EPS_EXTENDED = float(np.finfo(np.longdouble).eps)
+           "original_residual", "block_traces", "inner_length"]
 
 #: L-bar is multiplied as a sparse matrix below this fill.
 SPARSE_FILL = 0.1
+
+
+def inner_length(Lbar):
+    """The longest inner product of L-bar's products from either side: the most nonzeros in
+    a row or a column (the rounding bounds' inner dimension)."""
+    return int(max(np.count_nonzero(Lbar, axis=1).max(), np.count_nonzero(Lbar, axis=0).max()))
 
 
 class GraphMatrix:
@@ -35,7 +38,7 @@ class GraphMatrix:
     def __init__(self, Lbar):
         k = Lbar.shape[0]
         nnz_rows = np.count_nonzero(Lbar, axis=1)
-        self.inner = int(max(nnz_rows.max(), np.count_nonzero(Lbar, axis=0).max()))
+        self.inner = inner_length(Lbar)
         self.sparse = nnz_rows.sum() < SPARSE_FILL * k * k
         self.L = sp.csr_array(Lbar) if self.sparse else Lbar
         self.absL = np.abs(Lbar)
@@ -62,7 +65,7 @@ class ExtendedGraphMatrix:
             c = np.flatnonzero(Lbar[i])
             self.cols[i, :len(c)] = c
             self.vals[i, :len(c)] = Lbar[i, c]
-        self.inner = GraphMatrix(Lbar).inner
+        self.inner = inner_length(Lbar)
         self.absL = np.abs(Lbar)
 
     def left(self, Z):

@@ -29,7 +29,7 @@ from verify.core.errors import UntrustworthyError
 from verify.structured.kron_solve import quasi_sylvester
 from verify.numerics.lyapunov import (HurwitzCertificate, hurwitz_certificate, norm2_upper,
                              residual_rounding_bound)
-from verify.core.tolerances import DEFAULT, EPS
+from verify.core.tolerances import DEFAULT, EPS, EPS_EXTENDED
 
 __all__ = ["StructuredCertificate", "StructuredH2", "structured_certificate",
            "structured_h2", "graph_decay", "pairwise_from_traces", "spectral_abscissa",
@@ -509,7 +509,7 @@ def _checked(h, max_relative_error, refinement=None, certificate_residual=None, 
             "ill-conditioned for a float64 solve, as for long paths and rings; a solve "
             f"carrying about {digits} significant digits, {name}, would be needed)")
     digits, name = kron_refine.precision_needed(
-        h.relative_error * EPS / kron_check.EPS_EXTENDED if refinement is not None
+        h.relative_error * EPS / EPS_EXTENDED if refinement is not None
         else h.relative_error, max_relative_error)
     raise UntrustworthyError(
         f"H2 = {h.value:.6g} with error bound {h.relative_error:.1e} (relative), wider than "
