@@ -43,13 +43,13 @@ class SimulationResult:
         return "\n".join(lines)
 
 
-def _skipped(ws, figures):
+def _skipped(ws, figures, cases):
     from verify.numerics.conditions import spanning_tree
-    from verify.report.figures_paper import FIGURE_MAX_N, example_cases, example_name
+    from verify.report.figures_paper import FIGURE_MAX_N, example_name
+    from verify.report.report_doc import CONSEQUENCES
 
     drawn = {rec.name for rec in figures}
     out = []
-    cases = example_cases(ws)
     for g in ws.graphs:
         if example_name(g) in drawn:
             continue
@@ -58,8 +58,7 @@ def _skipped(ws, figures):
         elif g.N > FIGURE_MAX_N:
             why = f"N = {g.N} > {FIGURE_MAX_N} (the panels draw every agent)"
         elif spanning_tree(g).holds is False:
-            why = ("no directed spanning tree: the theorems do not apply (and unless A is "
-                   "Hurwitz no protocol synchronizes these agents)")
+            why = f"no directed spanning tree: {CONSEQUENCES['cond.spanning_tree']}"
         else:
             why = "a loop could not be built or its norms not certified (see verify run)"
         out.append((g.name, why))
@@ -84,7 +83,7 @@ def simulate(sel, out):
     InputError
         ``out`` cannot be written (checked before any work).
     """
-    from verify.report.figures_paper import paper_figures
+    from verify.report.figures_paper import example_cases, paper_figures
     from verify.report.report_folder import check_report_dir, staging_dir, swap_folder
 
     check_report_dir(out)
@@ -92,8 +91,9 @@ def simulate(sel, out):
     stage = staging_dir(out)
     try:
         figures = paper_figures(ws, stage, seed=sel.seed)
-        skipped = _skipped(ws, figures)
-        notes = _notes(ws)
+        cases = example_cases(ws)       # the cases paper_figures drew
+        skipped = _skipped(ws, figures, cases)
+        notes = _notes(ws, cases)
         (stage / "simulate.json").write_text(json.dumps({
             "schema": "verify.simulate/1", "model": ws.model.name,
             "figures": [{"name": r.name, "title": r.title, "caption": r.caption,
@@ -114,14 +114,14 @@ def simulate(sel, out):
     return SimulationResult(target, figures, skipped, notes)
 
 
-def _notes(ws):
+def _notes(ws, cases):
     """What the selection asked for and the panels do not draw (more than three rho)."""
-    from verify.report.figures_paper import example_cases, is_paper_model
+    from verify.report.figures_paper import is_paper_model
 
     if is_paper_model(ws.model):
         return []
     asked = sorted({c.rho for c in ws.selection.cases if c.origin == "user"})
-    drawn = sorted({r for r, _ in example_cases(ws)})
+    drawn = sorted({r for r, _ in cases})
     left = [r for r in asked if r not in drawn]
     if not left:
         return []

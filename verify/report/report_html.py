@@ -7,13 +7,13 @@ import base64
 import html
 from pathlib import Path
 
-from verify.report.report_doc import (CORRECTED_INTRO, DESIGN_COLUMNS, MC_COLUMNS, SECTIONS,
-                                      VERDICT_HEADER, _cell, _corrected, _finding_verdict,
-                                      _witness_pairs, constant_table, corrected_theorems,
-                                      finding_text, findings, fmt_margin, fmt_outward,
-                                      incomplete_warning, inputs_summary, monte_carlo_rows,
-                                      no_findings_line, provenance_rows, rigor_text, short,
-                                      summary_line)
+from verify.report.report_doc import (_REASON_CUT, CORRECTED_INTRO, DESIGN_COLUMNS, MC_COLUMNS,
+                                      SECTIONS, VERDICT_HEADER, _cell, _corrected,
+                                      _finding_verdict, _witness_pairs, constant_table,
+                                      corrected_theorems, finding_text, findings, fmt_margin,
+                                      fmt_outward, incomplete_warning, inputs_summary,
+                                      monte_carlo_rows, no_findings_line, provenance_rows,
+                                      rigor_text, short, summary_line)
 from verify.report.report_inputs import inputs_html
 
 __all__ = ["html_page", "latex_table", "verdict_table_html", "design_table_html"]
@@ -116,12 +116,11 @@ def _claim_id_html(cid):
     return "<code>" + "<wbr>.".join(_e(part) for part in cid.split(".")) + "</code>"
 
 
-#: Reasons longer than this open on a click in the tables (the whole text is always there).
-_FOLD = 220
 
 
-def _whole(text, limit=_FOLD):
-    """``text`` whole: short ones as they are, long ones folded behind their first words."""
+def _whole(text, limit=_REASON_CUT):
+    """``text`` whole: short ones as they are, longer ones than the tables' cut folded behind
+    their first words (opened on a click)."""
     text = " ".join(str(text or "").split())
     if len(text) <= limit:
         return _e(text)
