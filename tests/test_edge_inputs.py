@@ -144,7 +144,7 @@ def test_model_file_with_a_huge_entry_is_one_line_exit_2(tmp_path, capsys):
     code, out, err = run_main(["run", "--model", str(path), "--graph", "paper-N3", "--rho",
                                "4"], capsys)
     assert code == 2 and out == ""
-    one_line(err, f"error: model file {path}: A: entries up to 1e+300 exceed")
+    one_line(err, f"error: --model {path}: A: entries up to 1e+300 exceed")
 
 
 def test_statespace_with_a_huge_entry_is_refused():
@@ -260,6 +260,8 @@ def test_duplicate_rho_in_the_api_names_the_parameter():
     (lambda: verify.selection(rho=[-1]), "rho"),
     (lambda: verify.selection(delta="zero"), "delta"),
     (lambda: verify.selection(graphs=["paper-N3", "paper-N3"]), "graphs"),
+    (lambda: verify.selection(graphs=["no-such-graph"]), "graphs"),
+    (lambda: verify.run(graphs=["missing.csv"]), "graphs"),
     (lambda: verify.run(rho="nan"), "rho"),
     (lambda: verify.compute_norms(delta=-1.0), "delta"),
     (lambda: verify.design_for_target(-1), "gamma"),
@@ -287,6 +289,23 @@ def test_cli_errors_name_the_flag(capsys):
     code, _, err = run_main(["run", "--model", "no-such-model"], capsys)
     assert code == 2
     one_line(err, "error: --model: unknown model 'no-such-model'")
+
+
+def test_cli_errors_in_a_file_name_the_flag_and_the_path(tmp_path, capsys):
+    model, graph = tmp_path / "m.json", tmp_path / "g.csv"
+    model.write_text('{"A": [[0, 1], [0, 0]], "B": [[0], [1]], "C": [[1, 0]]}')
+    graph.write_text("1 2\n")
+    for command in (["run"], ["sweep", "--db", str(tmp_path / "s.sqlite")]):
+        code, _, err = run_main(command + ["--model", str(model)], capsys)
+        assert code == 2
+        one_line(err, f"error: --model {model}: E: required key missing")
+    code, _, err = run_main(["norms", "--graph", str(graph), "--rho", "4"], capsys)
+    assert code == 2
+    one_line(err, f"error: --graph {graph}: line 1: expected 'i,j[,weight]'")
+    # the Python interface keeps naming the file and its key, under the parameter's name
+    with pytest.raises(InputError) as exc:
+        verify.load_model(str(model))
+    assert exc.value.field == f"model file {model}: E"
 
 
 # ----------------------------------------------------------------------------- m and exports

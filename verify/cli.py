@@ -422,6 +422,11 @@ def _as_flag(exc, command):
     if command is None or not isinstance(field, str) or field.startswith("-"):
         return exc
     flags = {o for a in command._actions for o in a.option_strings}
+    # A file's content names the file and its key ("model file m.toml: A"); on the command
+    # line that is the flag and the path the user typed ("--model m.toml: A").
+    name, file_word, rest = field.partition(" file ")
+    if file_word and name in ("model", "graph") and f"--{name}" in flags:
+        return InputError(f"--{name} {rest}", exc.expected)
     flag = "--" + {"graphs": "graph", "protocols": "protocol"}.get(field, field)
     return InputError(flag, exc.expected) if flag in flags else exc
 

@@ -198,9 +198,19 @@ def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, see
                  for g in graphs]
     if not graphs:
         raise InputError("graphs", "expected at least one graph")
-    loaded = distinct_graphs([load_graph(g) for g in graphs], specs)
+    loaded = distinct_graphs([_graph_of_list(g) for g in graphs], specs)
     return Selection(load_model(model), loaded, default_cases(_rho_list(rho), _delta(delta)),
                      _claim_patterns(claims), _seed(seed))
+
+
+def _graph_of_list(spec):
+    """:func:`load_graph` on one item of ``graphs``: an error names that parameter."""
+    try:
+        return load_graph(spec)
+    except InputError as exc:
+        if exc.field != "graph":
+            raise
+        raise InputError("graphs", exc.expected) from None
 
 
 def _as_selection(sel, kwargs):
