@@ -5,7 +5,6 @@ import json
 import math
 import os
 import platform
-import subprocess
 import sys
 import tempfile
 import textwrap
@@ -16,6 +15,7 @@ from pathlib import Path
 
 from verify.core.version import __version__
 from verify.claims import rigor_label
+from verify.core.commit import source_commit
 from verify.core.errors import InputError
 
 RESULTS_SCHEMA = "verify.results/1"
@@ -196,16 +196,6 @@ def jsonable(obj, _depth=0):
     raise TypeError(f"not JSON serializable: {type(obj).__name__}")
 
 
-def _git_commit():
-    here = Path(__file__).resolve().parent.parent
-    try:
-        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
-                             text=True, timeout=5)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() if out.returncode == 0 else None
-
-
 def provenance(command, seed=0, started=None):
     packages = {}
     for name in PACKAGES:
@@ -214,7 +204,7 @@ def provenance(command, seed=0, started=None):
         except metadata.PackageNotFoundError:
             packages[name] = None
     return {"verify": __version__, "python": platform.python_version(),
-            "packages": packages, "platform": platform.platform(), "git": _git_commit(),
+            "packages": packages, "platform": platform.platform(), "git": source_commit(),
             "seed": seed, "started": started or _now(), "command": list(command),
             "machine": f"{platform.machine()}, {os.cpu_count()} CPU(s)", "blas": _blas()}
 
