@@ -48,6 +48,7 @@ from verify import claims
 from verify.numerics import conditions, simulate
 from verify.claims import Case, Rigor, Verdict, workspace
 from verify.core.errors import NotApplicableError, UntrustworthyError, VerifyError
+from verify.systems.model import is_builtin
 from verify.systems.protocols import pairwise_selector
 from verify.claims.records import pairwise_max
 
@@ -415,11 +416,16 @@ def example_h2_decreases_in_rho(ws):
         holds_reason="the H2 norm decreases strictly between every consecutive rho, beyond "
                      "the error bounds (margin: relative decrease at the smallest step)")
     res.tolerance = {**res.tolerance, "stochastic": TOLERANCES}
-    paper = ([s[0] for s in specs] == list(workspace.PAPER_RHO)
-             and all(s[1] == workspace.PAPER_DELTA for s in specs))
+    paper_cases = ([s[0] for s in specs] == list(workspace.PAPER_RHO)
+                   and all(s[1] == workspace.PAPER_DELTA for s in specs))
+    paper_model = is_builtin(ws.model, "paper")
+    paper = paper_cases and paper_model
     if not paper:
-        res.coverage += ("; not the statement's cases (rho = 4, 6, 10 at delta = 0.0004): "
-                         "the selection's, so the example itself is not evaluated")
+        what = ("not the example's model (the paper's triple integrator) nor its cases "
+                "(rho = 4, 6, 10 at delta = 0.0004)" if not (paper_model or paper_cases) else
+                "not the example's model (the paper's triple integrator)" if paper_cases else
+                "not the statement's cases (rho = 4, 6, 10 at delta = 0.0004)")
+        res.coverage += f"; {what}: the selection's, so the example itself is not evaluated"
     # the statement is about the example's cases alone: proving each of them proves it
     argument = ({"proved": True, "reason": "the statement is about the example's cases "
                  "(rho = 4, 6, 10 at delta = 0.0004): each consecutive pair is proved"}

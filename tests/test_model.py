@@ -738,3 +738,16 @@ def test_fuzz_load_model(fuzz_dir, suffix):
             assert isinstance(model, AgentModel)
 
     check()
+
+
+def test_is_builtin_compares_the_matrices_not_the_name():
+    from dataclasses import replace
+
+    from verify.systems.model import is_builtin
+
+    paper = builtin_model("paper")
+    assert is_builtin(replace(paper, name="mine"), "paper")
+    A = paper.A.copy()
+    A[0, 2] = 1e-12
+    assert not is_builtin(AgentModel("paper", A, paper.B, paper.C, paper.E), "paper")
+    assert not is_builtin(builtin_model("double-integrator"), "paper")  # other shapes

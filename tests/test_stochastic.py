@@ -227,6 +227,22 @@ def test_h2_decreases_on_other_cases_is_proved_for_those_cases_only():
     assert res.proof_scope == claims.CASES  # delta = 0.001 is not the example's
 
 
+def test_h2_decreases_on_another_model_is_proved_for_those_cases_only():
+    # the example's rho and delta, but not the example's model: the statement (about the
+    # paper's example) is not evaluated, whatever the model is called
+    ws = _ws("double-integrator", cases=_paper_only())
+    res = claims.REGISTRY["example.h2_decreases_in_rho"].check(ws)
+    assert res.verdict is Verdict.HOLDS and res.rigor is Rigor.CERTIFIED
+    assert res.proof_scope == claims.CASES
+    assert "not the example's model" in res.coverage
+    from dataclasses import replace
+
+    model = replace(builtin_model("paper"), name="my triple integrator")
+    renamed = Workspace(Selection(model, [builtin_graph("paper-N3")], _paper_only()))
+    res = claims.REGISTRY["example.h2_decreases_in_rho"].check(renamed)
+    assert res.proof_scope == claims.STATEMENT  # the paper's matrices, by content
+
+
 def test_h2_decreases_without_a_proof_stays_numerical(monkeypatch):
     # negative control of the proof step alone: the float verdicts hold, but enclosures that
     # overlap prove nothing, so the claim is not certified

@@ -66,10 +66,9 @@ PAPER_FIGURES = {"paper-N3": ("Figure 2", "Case I"), "paper-N20": ("Figure 3", "
 
 def is_paper_model(model):
     """True when the model is the paper's triple integrator (by content)."""
-    from verify.systems.model import builtin_model
+    from verify.systems.model import is_builtin
 
-    ref = builtin_model("paper")
-    return all(np.array_equal(getattr(model, k), getattr(ref, k)) for k in "ABCE")
+    return is_builtin(model, "paper")
 
 
 def _paper_label(graph):

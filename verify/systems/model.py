@@ -589,3 +589,18 @@ def builtin_model(name: str) -> AgentModel:
                          f"name {', '.join(BUILTIN_MODEL_NAMES)}, or a file "
                          f"{'/'.join(MODEL_FILE_SUFFIXES)})")
     return factory()
+
+
+def is_builtin(model: AgentModel, name: str) -> bool:
+    """True when ``model`` holds the built-in model ``name``'s matrices exactly (by content,
+    whatever its name): ``is_builtin(m, "paper")`` asks whether m is the paper's example.
+
+    Parameters
+    ----------
+    model : AgentModel
+    name : str
+        One of :data:`BUILTIN_MODEL_NAMES`.
+    """
+    ref = builtin_model(name)
+    return all(getattr(model, k).shape == getattr(ref, k).shape
+               and np.array_equal(getattr(model, k), getattr(ref, k)) for k in "ABCE")
