@@ -344,6 +344,10 @@ def _epsilon_case(model, P, graph, eps, tol, expect_unstable, shift=0.0):
         "reason": f"{graph.name}, eps = {eps:g}, certificate of {what}: {cert.reason}"})
 
 
+def _numbers(values):
+    return ", ".join(f"{v:g}" for v in values)
+
+
 def _closed_lhp_agent(ws):
     """(model, P, gain name, source, why, notes) of nec.closed_lhp: the selection's model
     itself when it has an eigenvalue in the open right half plane (with its P of (arespecial),
@@ -397,13 +401,15 @@ def nec_closed_lhp(ws):
               for c in small}
     stable_large = [c.graph for c in large if c.extra["status"] == "hurwitz"]
     rightmost = float(np.max(np.linalg.eigvals(model.A).real))
-    tail = (f"for {stable_large} the same loop is certified Hurwitz, so the failure is for "
-            "some graphs, as the necessity needs" if stable_large else
-            f"no large eps tried ({list(LARGE_EPSILONS)}) gives a certified Hurwitz loop "
+    tail = (f"for {', '.join(stable_large)} the same loop is certified Hurwitz, so the failure "
+            "is for some graphs, as the necessity needs" if stable_large else
+            f"no large eps tried ({_numbers(LARGE_EPSILONS)}) gives a certified Hurwitz loop "
             "(information only)")
+    shown = ", ".join(f"{k}: {v}" for k, v in counts.items())
     floats = (f"in floating point, Protocol 1's loop on each graph scaled by eps is certified "
-              f"unstable for eps in {list(SMALL_EPSILONS)} (an eigenvalue with Re > "
-              f"{shift:.3g}: inertia of A_red - {shift:.3g} I; counts {counts})"
+              f"unstable for eps = {_numbers(SMALL_EPSILONS)} (an eigenvalue with Re > "
+              f"{shift:.3g}: inertia of A_red - {shift:.3g} I; eigenvalues to its right: "
+              f"{shown})"
               if shift is not None else "no float certificate (float64 does not see the "
                                         "eigenvalue)")
     proof = "; ".join(e["text"] for e in exact.values() if e)

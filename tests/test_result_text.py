@@ -63,3 +63,22 @@ def test_not_applicable_claims_are_not_counted_as_unproved():
     # negative control: on a graph with a spanning tree nothing is set aside
     run = verify.run(graphs=["paper-N3"], claims="cond.*,thm1.sync", rho=[4])
     assert "not applicable" not in str(run).strip().splitlines()[-1]
+
+
+def test_the_terminal_names_the_papers_labels(capsys):
+    # the necessity claims cite the protocol form (protoco1) and the Riccati equation
+    # (arespecial); the terminal prints names, results.json keeps the labels
+    from verify.report.paper_names import LABELS
+
+    run = verify.run(model="oscillator", graphs=["ring:4"], rho=[2, 8],
+                     claims=["nec.closed_lhp"])
+    code = cli.main(["run", "--model", "oscillator", "--graph", "ring:4", "--rho", "2,8",
+                     "--claims", "nec.closed_lhp", "--explain", "nec.closed_lhp", "-v"])
+    printed = " ".join(capsys.readouterr().out.split())   # the wrapping undone
+    assert code == run.exit_code
+    leaked = [k for k in LABELS if f"({k})" in printed]
+    assert not leaked, leaked
+    assert "the protocol form of Problem 1" in printed and "Theorem 1, part 1" in printed
+    assert "(protoco1)" in run["nec.closed_lhp"].reason      # the recorded text, unchanged
+    # the counts and graphs of the witness read as text, not as Python containers
+    assert "{'" not in printed and "['" not in printed

@@ -17,6 +17,7 @@ from verify.core.version import __version__
 from verify.claims import rigor_label
 from verify.core.commit import source_commit
 from verify.core.errors import InputError
+from verify.report.paper_names import readable
 
 RESULTS_SCHEMA = "verify.results/1"
 #: The revision of the results document within verify.results/1: 1.1 adds each claim's
@@ -273,16 +274,23 @@ def one_line(text):
     return " ".join(str(text).split())
 
 
+def shown(text):
+    """Text as a person reads it in the terminal: on one line, the paper's labels and
+    citation keys as names (:func:`verify.report.paper_names.readable`; ``results.json``
+    keeps the labels)."""
+    return readable(one_line(text))
+
+
 def reason_cut(result, width=TABLE_WIDTH):
     """True when :func:`format_row` cuts the reason (and ends it in ``...``)."""
-    return len(one_line(result.reason)) > max(width - len(_row_prefix(result)), 30)
+    return len(shown(result.reason)) > max(width - len(_row_prefix(result)), 30)
 
 
 def format_row(result, width=TABLE_WIDTH, verbose=False):
     """One table row: id (marked ``*`` when it searched beyond the selection's rho),
     verdict, rigor, margin and the reason, cut at ``...`` to fit ``width``, or with
     ``verbose`` in full, wrapped under the reason column."""
-    reason = one_line(result.reason)
+    reason = shown(result.reason)
     row = _row_prefix(result)
     room = max(width - len(row), 30)
     if verbose:
@@ -353,7 +361,7 @@ def explain(result, width=100):
     search beyond the selection, witness as compact JSON)."""
     c = result.claim
     wrap = lambda label, text: textwrap.fill(  # noqa: E731
-        one_line(text) or "-", width, initial_indent=f"  {label:<11}",
+        shown(text) or "-", width, initial_indent=f"  {label:<11}",
         subsequent_indent=" " * 13, break_long_words=True, break_on_hyphens=False)
     mark = f" {BEYOND_MARK}" if searched_beyond(result) else ""
     lines = [f"== {c.id}{mark}: {result.verdict.value} ({rigor_label(result)}) ==",

@@ -50,6 +50,7 @@ VENUES = {"ejc": "European Journal of Control", "auto2017": "Automatica 2017",
           "automatica": "Automatica", "cdc19": "CDC 2019", "acc2020": "ACC 2020"}
 
 _NUMBERED = re.compile(r"^(Theorem|Lemma|Problem|Protocol|Figure) \d+$")
+_PART = re.compile(r"\b(Theorem \d+) (\d)\b")
 _CITE = re.compile(r"\[([a-z]+(?:-[a-z0-9]+)+)((?:, [^\]]+)?)\]")
 
 
@@ -77,7 +78,7 @@ def readable(text):
     """``text`` with the paper's labels and citation keys replaced by their names.
 
     >>> readable("Theorem 1 (mainthm2) 1(d) (eqtc)")
-    'Theorem 1 1(d) (im E in im B)'
+    'Theorem 1, part 1(d) (im E in im B)'
     >>> readable("via [saberi-lin-stoorvogel, Theorem 2.3] and (arespecial3)")
     'via [Saberi, Lin and Stoorvogel, Theorem 2.3] and (the Riccati equation of Q_rho)'
     """
@@ -87,4 +88,6 @@ def readable(text):
     numbered = "|".join(re.escape(v) for v in set(LABELS.values()) if _NUMBERED.match(v))
     pattern = re.compile(rf"((?:{numbered}) )?\(({labels})\)")
     text = pattern.sub(_label, text)
+    # "Theorem 1 (mainthm2) 1(d)" is part 1(d) of Theorem 1, not "Theorem 1 1(d)"
+    text = _PART.sub(r"\1, part \2", text)
     return _CITE.sub(lambda m: f"[{_author_list(m.group(1))}{m.group(2)}]", text)
