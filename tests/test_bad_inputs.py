@@ -147,7 +147,8 @@ CASES = [
      "--graph {in}/adjacency-nonsquare.json: adjacency"),
     (["run", "--graph", "{in}/adjacency-diagonal.json"],
      "--graph {in}/adjacency-diagonal.json: adjacency"),
-    (["norms", "--graph", "{in}/graph-syntax.toml"], "--graph {in}/graph-syntax.toml: malformed TOML"),
+    (["norms", "--graph", "{in}/graph-syntax.toml"],
+     "--graph {in}/graph-syntax.toml: malformed TOML"),
     # output paths
     (["run", "--json", "{out}"], "--json"),
     (["run", "--json", ""], "--json"),

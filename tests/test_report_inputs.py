@@ -83,7 +83,8 @@ def test_labels_and_citation_keys_read_as_names():
         "nec.x", ref="Theorem 2 (mainthm4) 1 'only if' (e) ([saberi-lin-stoorvogel, "
                      "Theorem 2.3])")]))
     (c,) = content.claims()
-    assert c["ref"] == "Theorem 2, part 1 'only if' (e) ([Saberi, Lin and Stoorvogel, Theorem 2.3])"
+    assert c["ref"] == ("Theorem 2, part 1 'only if' (e) ([Saberi, Lin and Stoorvogel, "
+                        "Theorem 2.3])")
     assert c["statement"] == "nec.x (the Riccati equation of Q_rho)"
     # results.json keeps what was recorded
     assert content.doc["claims"][0]["ref"].startswith("Theorem 2 (mainthm4)")
