@@ -4,6 +4,8 @@ Q_rho for the paper's protocol; the general claim cited). The shared machinery a
 conventions are in proofs.necessity.
 """
 
+import math
+
 import numpy as np
 
 from proofs.necessity import (BUILT_IN, C_MINPHASE, C_NONMINPHASE, DI_A, DI_B, E_INSIDE, E_OUTSIDE,
@@ -175,8 +177,10 @@ def decided_admissibility_table(model, rhos, deltas, tol):
 @claims.claim(
     "nec.min_phase_left_invertible",
     ref="Theorem 2 (mainthm4) 1 'only if' (c) ([saberi-lin-stoorvogel, Theorem 2.3])",
-    statement="With (A, E, C, 0) not minimum phase, the paper's Protocol 2 cannot be built: "
-              "(arespecial3) has no Q_rho > 0 for any delta at rho >= 1 (a zero at s = 1)."
+    statement="With (A, E, C, 0) not minimum phase, the paper's Protocol 2 cannot be built "
+              "for large rho, as H2 almost synchronization needs: (arespecial3) has no "
+              "Q_rho > 0 for any delta once rho exceeds a bound set by a zero in the closed "
+              "right half plane (every rho >= 1 for the built-in witness, a zero at s = 1)."
               f" Basis: {LITERATURE}.")
 def nec_min_phase(ws):
     m = ws.model
@@ -194,44 +198,52 @@ def nec_min_phase(ws):
         since = ("since the selection's model satisfies (c)" if own.holds else
                  f"since (c) is undecidable for the selection's model ({own.reason})")
         why = f"{since}; control: the built-in '{control.name}' (zero at -1)"
-    table, precisions = decided_admissibility_table(witness, MINPHASE_RHOS, DELTA_GRID,
-                                                    ws.tol)
-    control_table = admissibility_table(control, MINPHASE_RHOS, DELTA_GRID, ws.tol)
-    mp_count = sum(_high(p) for p in precisions.values())
-    total = len(MINPHASE_RHOS) * len(DELTA_GRID)
     obstruction, proved = _obstruction(witness, cond)
+    rhos = _grid_rhos(obstruction)
+    table, precisions = decided_admissibility_table(witness, rhos, DELTA_GRID, ws.tol)
+    control_table = admissibility_table(control, rhos, DELTA_GRID, ws.tol)
+    mp_count = sum(_high(p) for p in precisions.values())
+    total = len(rhos) * len(DELTA_GRID)
     cases = []
-    for rho in MINPHASE_RHOS:
+    for rho in rhos:
         answers, ctrl = table[rho], control_table[rho]
-        ok = ("yes" not in answers and "no" in answers and "yes" in ctrl
-              and cond.holds is False)
-        if proved:  # the argument covers every delta; a float "yes" would contradict it
+        if proved and not obstruction.covers(rho):
+            # below the bound the statement says nothing: Q_rho > 0 may exist there
+            ok = "yes" in ctrl
+        elif proved:  # the argument covers every delta; a float "yes" would contradict it
             ok = "yes" not in answers and "yes" in ctrl
+        else:  # a grid alone decides nothing "for large rho"
+            ok = False
         cases.append(Case(None, rho, None, None, None,
                           Verdict.HOLDS if ok else Verdict.INCONCLUSIVE, extra={
                               "deltas": list(DELTA_GRID), "answers": answers,
                               "answer_precision": precisions[rho], "control_answers": ctrl,
                               "reason": f"rho = {rho:g}: {witness.name} "
-                                        f"{answers.count('no')} no "
-                                        f"({_high(precisions[rho])} by mpmath), "
+                                        f"{answers.count('no')} no, "
                                         f"{answers.count('unknown')} unknown, "
-                                        f"{answers.count('yes')} yes; control (zero at -1) "
+                                        f"{answers.count('yes')} yes "
+                                        f"({_high(precisions[rho])} of them decided by "
+                                        f"mpmath); control (zero at -1) "
                                         f"{ctrl.count('yes')} yes"
-                                        + _partial_cover(obstruction, proved, rho, answers)}))
+                                        + _partial_cover(obstruction, proved, rho, answers)
+                                        + ("" if proved else NO_GRID_PROOF)}))
     grid = "as a cross-check, " if proved else ""
-    argument = (f"for every rho >= 1 and every delta > 0 by the argument: "
+    from_rho = ("every rho >= 1" if proved and obstruction.covers(1.0) else
+                f"every rho > {obstruction.rho_bound:.6g}" if proved else "")
+    argument = (f"for {from_rho} and every delta > 0 by the argument: "
                 f"{obstruction.text()}; " if proved else
                 _not_proved_text(obstruction))
     reason = (f"witnessed for the paper's Protocol 2 only; the general claim rests on "
               f"[saberi-lin-stoorvogel]: {witness.name}"
               f"{' fails (c) (above)' if source == OWN else ': ' + cond.reason}; {argument}"
               f"{grid}on {len(DELTA_GRID)} deltas from {DELTA_GRID[0]:g} to "
-              f"{DELTA_GRID[-1]:g} and rho "
-              f"in {list(MINPHASE_RHOS)} no delta admits Q_rho > 0 (each delta decided 'no' "
-              f"in float64 or, where float64 cannot decide, by mpmath at "
+              f"{DELTA_GRID[-1]:g} and rho = {', '.join(f'{r:g}' for r in rhos)}: "
+              f"{_grid_text(table, rhos, obstruction if proved else None)} (each delta "
+              f"decided in float64 or, where float64 cannot decide, by mpmath at "
               f"{riccati_mp.DEFAULT_DPS} digits ({mp_count} of {total}); any still "
               "undecidable is counted neither way), while the minimum-phase control (zero at "
-              "-1) has admissible deltas at every rho")
+              "-1) has admissible deltas at every rho"
+              + ("" if proved else NO_GRID_PROOF))
     witness_d = witness_info(source, [witness], [], why,
                              "(arespecial3) does not involve the graph")
     method = ("exact: a zero direction of (A, E, C, 0) in the closed right half plane "
@@ -241,8 +253,8 @@ def nec_min_phase(ws):
                    Rigor.SYMBOLIC if proved else Rigor.NUMERICAL, reason, LITERATURE, ws,
                    method + "post-checked Schur solution of (arespecial3) on a delta grid "
                    "(verify.numerics.riccati.solve_Q)",
-                   ("every rho >= 1, every delta; the grid " if proved else "")
-                   + f"{len(MINPHASE_RHOS)} rho x {len(DELTA_GRID)} delta", details={
+                   (f"{from_rho}, every delta; the grid " if proved else "")
+                   + f"{len(rhos)} rho x {len(DELTA_GRID)} delta", details={
                        "obstruction": obstruction.to_dict() if obstruction else None,
                        "control_obstruction": _control_obstruction(control),
                        "witness_model_data": witness.to_dict(),
@@ -263,21 +275,52 @@ def _obstruction(witness, cond):
     is itself the exact proof that (c) fails; a float test saying (c) holds would contradict
     it, and then nothing is proved."""
     obstruction = riccati_zero_obstruction(witness.A, witness.E, witness.C)
-    return obstruction, bool(obstruction and cond.holds is not True and obstruction.covers(1.0))
+    return obstruction, bool(obstruction and cond.holds is not True)
+
+
+#: Why the grid alone leaves nec.min_phase_left_invertible inconclusive.
+NO_GRID_PROOF = ("; no exact obstruction proves it, and a grid of rho decides nothing for "
+                 "large rho")
+
+
+def _grid_rhos(obstruction):
+    """The cross-check's rho: MINPHASE_RHOS, and the first power of ten the obstruction
+    covers when none of them is (a zero far in the right half plane)."""
+    rhos = list(MINPHASE_RHOS)
+    if obstruction is not None and not any(obstruction.covers(r) for r in rhos):
+        rhos.append(10.0 ** (math.floor(math.log10(obstruction.rho_bound)) + 1))
+    return tuple(rhos)
+
+
+def _grid_text(table, rhos, obstruction):
+    """What the grid found, split at the obstruction's bound when there is one."""
+    def found(group):
+        admitted = [r for r in group if "yes" in table[r]]
+        return ("no delta admits Q_rho > 0" if not admitted else
+                "Q_rho > 0 for some delta at rho = " + ", ".join(f"{r:g}" for r in admitted))
+
+    if obstruction is None:
+        return found(rhos)
+    above = [r for r in rhos if obstruction.covers(r)]
+    below = [r for r in rhos if not obstruction.covers(r)]
+    text = f"above the bound, {found(above)}"
+    return text + (f"; below it (where the statement says nothing), {found(below)}"
+                   if below else "")
 
 
 def _partial_cover(obstruction, proved, rho, answers):
     """What the exact obstruction says at a rho it does not cover (a zero far in the right
     half plane excludes Protocol 2 only for large rho)."""
-    if proved or obstruction is None:
+    if obstruction is None:
         return ""
     if obstruction.covers(rho):
-        return f"; the exact obstruction excludes every delta at this rho ({obstruction.text()})"
+        return ("" if proved else
+                f"; the exact obstruction excludes every delta at this rho ({obstruction.text()})")
     found = " (Q_rho > 0 found here)" if "yes" in answers else ""
     return (f"; the exact obstruction excludes every delta only for rho > "
-            f"{obstruction.rho_bound:.6g}, not at rho = {rho:g}{found}: for this agent the "
-            "statement's 'rho >= 1' is too strong, Protocol 2 is excluded for large rho only "
-            "(which is what H2 almost synchronization needs)")
+            f"{obstruction.rho_bound:.6g}, not at rho = {rho:g}{found}: below its bound the "
+            "statement says nothing (Protocol 2 is excluded for large rho, which is what H2 "
+            "almost synchronization needs)")
 
 
 def _not_proved_text(obstruction):

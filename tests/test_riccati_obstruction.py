@@ -113,24 +113,45 @@ def test_the_claim_is_proved_for_every_rho_by_the_argument():
     assert "for every rho >= 1 and every delta > 0" in result.reason
 
 
-def test_an_obstruction_short_of_rho_one_leaves_the_claim_to_the_grid():
-    # negative control of the argument's step: the user's agent fails (c) with the zero at 2,
-    # whose obstruction covers rho > 1.79 only; the claim is then numerical, not proved
+def test_an_obstruction_from_a_bound_above_one_proves_the_claim_from_there():
+    # the user's agent fails (c) with the zero at 2, whose obstruction covers rho > 1.79: the
+    # statement (no Q_rho > 0 for large rho, from a bound the zero sets) is proved from there
     result = claims.REGISTRY["nec.min_phase_left_invertible"].check(
         workspace(double_integrator(2.0)))
-    assert result.rigor is Rigor.NUMERICAL and result.to_dict()["proof_scope"] is None
+    assert result.verdict is Verdict.HOLDS and result.rigor is Rigor.SYMBOLIC
+    assert result.proof_scope == claims.STATEMENT
     assert result.details["obstruction"]["rho_squared_bound"] == "16/5"
+    assert "for every rho > 1.78885 and every delta > 0 by the argument" in result.reason
     # the float grid agrees with the bound: Q_rho > 0 exists for some delta at rho = 1, which
-    # the argument does not cover, and for none at the rho it covers
+    # the statement does not speak of, and for none at the rho the argument covers
     answers = {case.rho: case.extra["answers"] for case in result.cases}
     assert "yes" in answers[1.0]
     assert all("yes" not in answers[rho] for rho in answers if rho > 1.79)
-    assert result.verdict is Verdict.INCONCLUSIVE
-    # and the reason says where the obstruction stops covering, case by case
     by_rho = {case.rho: case.extra["reason"] for case in result.cases}
     assert "only for rho > 1.78885, not at rho = 1 (Q_rho > 0 found here)" in by_rho[1.0]
-    assert all("excludes every delta at this rho" in by_rho[rho] for rho in by_rho if rho > 1.79)
-    assert "only for rho > 1.78885" in result.reason
+    assert "below it (where the statement says nothing), Q_rho > 0 for some delta at rho = 1" \
+        in result.reason
+
+
+def test_a_zero_far_out_adds_a_rho_the_argument_covers():
+    # the zero at 200: bound ~ 200, beyond MINPHASE_RHOS; the grid gains rho = 1000 so that
+    # the cross-check reaches the range the statement speaks of
+    result = claims.REGISTRY["nec.min_phase_left_invertible"].check(
+        workspace(double_integrator(200.0)))
+    rhos = [case.rho for case in result.cases]
+    assert rhos[-1] == 1000.0 and max(necd.MINPHASE_RHOS) < 200.0
+    assert result.verdict is Verdict.HOLDS and result.proof_scope == claims.STATEMENT
+    assert "yes" not in result.cases[-1].extra["answers"]
+
+
+def test_without_an_obstruction_a_grid_decides_nothing(monkeypatch):
+    # negative control of the argument: with no exact obstruction (a zero with irrational
+    # parts), "no Q_rho > 0 on the grid" is not "for large rho": inconclusive
+    monkeypatch.setattr(necd, "riccati_zero_obstruction", lambda A, E, C: None)
+    result = claims.REGISTRY["nec.min_phase_left_invertible"].check(
+        workspace(load_model(DATA / "paper.toml")))
+    assert result.verdict is Verdict.INCONCLUSIVE and result.rigor is Rigor.NUMERICAL
+    assert necd.NO_GRID_PROOF in result.reason
 
 
 def test_a_float_yes_against_the_argument_is_not_a_proof(monkeypatch):
