@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 import tempfile
 import time
 from pathlib import Path
@@ -614,3 +615,34 @@ def test_csv_clear_headers_are_skipped(tmp_path, header):
 def test_csv_unclear_first_lines_are_data(tmp_path, first):
     raises_input(load_graph, write(tmp_path, "u.csv", f"{first}\n2,1\n"),
                  field="graph file", match="line 1: expected 'i,j[,weight]'")
+
+
+# ------------------------------------------------------------- weights float64 cannot carry
+
+
+@pytest.mark.parametrize("weight, words", [
+    (1e300, "at most 4.504e+15"), (2.0 ** 53, "at most"), (1e-200, "at least 1e-150")])
+def test_weights_out_of_range_are_refused_everywhere(weight, words):
+    from verify.systems.graph_validation import WEIGHT_MAX, WEIGHT_MIN
+
+    assert WEIGHT_MIN < 1.0 < WEIGHT_MAX
+    builders = [
+        lambda: Graph.from_edges(3, [(2, 1, weight), (3, 2)]),
+        lambda: Graph("g", np.array([[0, 0, 0], [weight, 0, 0], [0, 1, 0]])),
+        lambda: Graph("g", sp.csr_array(np.array([[0, 0, 0], [weight, 0, 0], [0, 1, 0]]))),
+    ]
+    G = nx.DiGraph()
+    G.add_edge(1, 2, weight=weight)
+    G.add_edge(2, 3)
+    builders.append(lambda: Graph.from_networkx(G))
+    for build in builders:
+        with pytest.raises(InputError, match=re.escape(words)):
+            build()
+
+
+def test_weights_at_the_range_limits_are_accepted():
+    # negative control: the bounds themselves pass, and L-bar holds them exactly
+    from verify.systems.graph_validation import WEIGHT_MAX, WEIGHT_MIN
+
+    g = Graph.from_edges(3, [(2, 1, WEIGHT_MAX), (3, 2, WEIGHT_MIN)])
+    assert g.weights.max() == WEIGHT_MAX and g.weights.data.min() == WEIGHT_MIN

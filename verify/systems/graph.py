@@ -38,13 +38,12 @@ from scipy.sparse import csgraph
 from verify.core.errors import InputError
 from verify.systems.graph_validation import (
     MAX_NODES,
-    _WEIGHT,
     _canonical,
     _coo,
     _edge_arrays,
     _node_count,
-    _number,
     _show,
+    _weight,
 )
 
 __all__ = ["MAX_NODES", "Graph"]
@@ -267,8 +266,7 @@ class Graph:
                 raise InputError(where, "expected at most one edge from u to v (parallel "
                                  "edges are refused)")
             seen.add((u, v))
-            w = 1.0 if weight is None else _number(attrs.get(weight, 1), where, _WEIGHT,
-                                                   lo=0)
+            w = 1.0 if weight is None else _weight(attrs.get(weight, 1), where)
             rows.append(index[v])
             cols.append(index[u])
             weights.append(w)

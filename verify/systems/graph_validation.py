@@ -20,13 +20,40 @@ import numpy as np
 import scipy.sparse as sp
 
 from verify.core.errors import InputError
+from verify.systems.model_range import ENTRY_MAX, ENTRY_MIN
 
-__all__ = ["MAX_NODES"]
+__all__ = ["MAX_NODES", "WEIGHT_MAX", "WEIGHT_MIN"]
 
 #: Largest number of nodes accepted anywhere (keeps a typo from exhausting memory).
 MAX_NODES = 1_000_000
 
 _WEIGHT = "a weight that is a finite real number >= 0"
+#: The range of a nonzero weight: the model entries' (verify.systems.model_range). L-bar's
+#: entries, times rho, stand beside A, BB'P and the unit weights in the loop matrices and the
+#: Riccati-based gains: beyond 1/eps a row sum (the Laplacian's diagonal) no longer holds the
+#: unit weights at all, and below 1e-150 the products in the Gramians underflow.
+WEIGHT_MAX, WEIGHT_MIN = ENTRY_MAX, ENTRY_MIN
+
+
+def _weight_range_error(value):
+    """What is wrong with a finite weight >= 0 out of range, or None."""
+    if value > WEIGHT_MAX:
+        return (f"expected a weight of at most {WEIGHT_MAX:.4g} = 1/eps of float64, got "
+                f"{value:g} (beyond it L-bar's row sums lose the unit weights; rescale the "
+                "weights, and rho with them)")
+    if 0 < value < WEIGHT_MIN:
+        return (f"expected a nonzero weight of at least {WEIGHT_MIN:g}, got {value:g} (its "
+                "products in the Gramians underflow float64; give 0 for no edge, or rescale)")
+    return None
+
+
+def _weight(value, field):
+    """Validate one weight: a finite real >= 0, nonzero ones in [WEIGHT_MIN, WEIGHT_MAX]."""
+    weight = _number(value, field, _WEIGHT, lo=0)
+    problem = _weight_range_error(weight)
+    if problem:
+        raise InputError(field, problem)
+    return weight
 
 
 def _show(value, limit=60):
@@ -127,7 +154,7 @@ def _edge(entry, N, field):
     i, j = (_number(v, field, form, integer=True, lo=1, hi=N, got=entry) for v in entry[:2])
     if i == j:
         raise InputError(field, f"expected i != j (no self-loops), got {_show(entry)}")
-    weight = _number(entry[2], field, _WEIGHT, lo=0) if len(entry) == 3 else 1.0
+    weight = _weight(entry[2], field) if len(entry) == 3 else 1.0
     return i - 1, j - 1, weight
 
 
@@ -266,6 +293,12 @@ def _canonical(weights):
     csr = _sparse_weights(weights) if sp.issparse(weights) else _dense_weights(weights)
     csr.eliminate_zeros()
     csr.sort_indices()
+    out_of_range = (csr.data > WEIGHT_MAX) | (csr.data < WEIGHT_MIN)
+    if out_of_range.any():
+        k = int(np.flatnonzero(out_of_range)[0])
+        r = int(np.searchsorted(csr.indptr, k, side="right")) - 1
+        raise InputError("adjacency", f"entry (row {r + 1}, column {int(csr.indices[k]) + 1}): "
+                         + _weight_range_error(float(csr.data[k])))
     with np.errstate(over="ignore"):
         row_sums = np.asarray(csr.sum(axis=1)).ravel()
     if not np.isfinite(row_sums).all():
