@@ -146,11 +146,13 @@ def cond_spanning_tree(ws):
     conds = [conditions.spanning_tree(g) for g in ws.graphs]
     cases = [_case(c, graph=g.name) for c, g in zip(conds, ws.graphs)]
     failing = [c for c in cases if c.verdict is not Verdict.HOLDS]
+    details = {}
     if not cases:
         verdict, reason = Verdict.INCONCLUSIVE, "the selection has no graph"
     elif failing:
         verdict = Verdict.NOT_APPLICABLE
         others = len(cases) - len(failing)
+        details["a_hurwitz"] = conditions.is_hurwitz(ws.model.A, ws.tol)
         reason = (failing[0].extra["reason"] + (f" ({len(failing)} of {len(cases)} graphs "
                   f"fail; {others} hold)" if len(cases) > 1 else ""))
     else:
@@ -160,7 +162,32 @@ def cond_spanning_tree(ws):
     return Result(claims.REGISTRY["cond.spanning_tree"], verdict, Rigor.SYMBOLIC, reason,
                   coverage=f"{len(cases)} graph(s)",
                   method="strongly connected components: exactly one source component",
-                  tolerance=_tolerance(ws), cases=cases, proof_scope=claims.STATEMENT)
+                  tolerance=_tolerance(ws), cases=cases, proof_scope=claims.STATEMENT,
+                  details=details)
+
+
+def no_spanning_tree_consequence(a_hurwitz):
+    """What a graph without a directed spanning tree means for agents whose A is Hurwitz
+    (``a_hurwitz`` True), is not (False), or is not known to be (None).
+
+    Without a spanning tree the graph has two source components that hear nobody outside. In
+    each, the v-weighted average of the states (v: the left null vector of its Laplacian
+    block) follows x' = A x + E w whatever the protocol (every input of the paper's form is
+    built from zeta-hat, whose v-weighted sum over the component is 0), so the H2 norm
+    between the two components does not shrink as rho grows. Without disturbance the states
+    tend to 0 exactly when A is Hurwitz (and the loop's other modes are stable), a
+    synchronization of sorts; with A not Hurwitz they do not converge (a mode of A
+    on L-bar's null vector, nec.spanning_tree))."""
+    if a_hurwitz is True:
+        return ("the theorems do not apply; A is Hurwitz, so without disturbance the states "
+                "may still converge (to 0, where the loop is stable), but the disturbances of "
+                "parts of the graph that hear nobody outside are not attenuated as rho grows: "
+                "no H2 almost synchronization")
+    if a_hurwitz is False:
+        return ("the theorems do not apply, and, A not being Hurwitz, no protocol "
+                "synchronizes these agents (nec.spanning_tree)")
+    return ("the theorems do not apply, and unless A is Hurwitz (not decided here) no "
+            "protocol synchronizes these agents (nec.spanning_tree)")
 
 
 @claims.claim(

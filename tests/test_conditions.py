@@ -14,7 +14,7 @@ from verify.numerics import conditions, conditions_exact
 from verify.claims import Rigor, Verdict
 from verify.systems.graph import Graph
 from verify.systems.graph_families import builtin_graph
-from verify.systems.model import BUILTIN_MODEL_NAMES, builtin_model
+from verify.systems.model import BUILTIN_MODEL_NAMES, AgentModel, builtin_model
 from verify.systems.model_io import load_model
 from verify.claims.workspace import Selection, Workspace, default_cases, default_selection
 
@@ -588,3 +588,35 @@ def test_exact_constants_are_recorded():
     for key in ("exact_spectrum_max_order", "root_max_prec", "exact_max_order"):
         assert key in result.tolerance
     assert result.rigor.value == "symbolic"  # the paper's A = triple integrator: on the axis
+
+
+def test_is_hurwitz_is_three_valued_and_exact_on_the_axis():
+    from verify.numerics.conditions import is_hurwitz
+
+    assert is_hurwitz([[0, 1], [-2, -0.5]]) is True
+    assert is_hurwitz([[-1e-300]]) is True            # exactly left of the axis
+    assert is_hurwitz([[0, 1], [-1, 0]]) is False     # +-i on the axis: closed, not open
+    assert is_hurwitz([[0, 1], [0, 0]]) is False
+    assert is_hurwitz([[0.5]]) is False
+
+
+def test_a_missing_spanning_tree_means_what_a_says():
+    # the consequence depends on A: Hurwitz agents are not "unsynchronizable"
+    from proofs.conditions import no_spanning_tree_consequence
+    from verify.report.report_doc import finding_text
+
+    ws_damped = Workspace(Selection(
+        AgentModel("damped", [[0, 1], [-2, -0.5]], [[0], [1]], [[1, 0.5]], [[0], [2]]),
+        [builtin_graph("nospan:6:1")], default_cases([4.0])))
+    ws_paper = Workspace(Selection(builtin_model("paper"), [builtin_graph("nospan:6:1")],
+                                   default_cases([4.0])))
+    claims.load_all()
+    damped = claims.REGISTRY["cond.spanning_tree"].check(ws_damped)
+    paper = claims.REGISTRY["cond.spanning_tree"].check(ws_paper)
+    assert damped.details["a_hurwitz"] is True and paper.details["a_hurwitz"] is False
+    damped_text = finding_text(damped.to_dict())
+    paper_text = finding_text(paper.to_dict())
+    assert "no H2 almost synchronization" in damped_text
+    assert "no protocol synchronizes" not in damped_text
+    assert "A not being Hurwitz, no protocol synchronizes" in paper_text
+    assert "not decided" in no_spanning_tree_consequence(None)

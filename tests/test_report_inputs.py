@@ -61,7 +61,7 @@ def test_a_failed_hypothesis_is_a_finding():
     md = report_doc.markdown(content)
     assert "Every claim holds or does not apply" not in md
     assert "**`cond.spanning_tree` hypothesis fails**" in md
-    assert "unless A is Hurwitz no protocol synchronizes these agents" in md
+    assert "unless A is Hurwitz (not decided here) no protocol synchronizes these agents" in md
     assert "hypothesis fails" in report_html.html_page(content)
     # negative control: a theorem claim that does not apply is not a finding of its own
     other = _claim("thm1.sync", "not_applicable", "hypothesis (c) fails")

@@ -216,3 +216,33 @@ def test_sweep_report_folder(tmp_path, reference):
     write_sweep_dir(target, reference, [], sweep.DEFAULT_CLAIMS)
     names = sorted(p.name for p in target.rglob("*") if p.is_file())
     assert "sweep.md" in names and "sweep.json" in names and "sweep_h2_vs_N.png" in names
+
+
+def test_without_a_spanning_tree_a_hurwitz_a_is_not_called_unsynchronizable(tmp_path):
+    # a damped oscillator (A Hurwitz) on graphs without a spanning tree: not "no", but no H2
+    # almost synchronization; the paper's triple integrator (not Hurwitz) stays "no"
+    from verify.report.sweep_report import HURWITZ_ROW, summary_rows, summary_table
+
+    model = tmp_path / "damped.toml"
+    model.write_text('name = "damped"\nA = [[0, 1], [-2, -0.5]]\nB = [[0], [1]]\n'
+                     'C = [[1, 0.5]]\nE = [[0], [2]]\n')
+    db = str(tmp_path / "s.sqlite")
+    tasks = _plan(families="nospan", Ns=[5], model=str(model)) + _plan(families="nospan",
+                                                                       Ns=[5])
+    sweep.run_sweep(tasks, db)
+    store = sweep.SweepStore(db)
+    try:
+        damped = store.rows([tasks[0].key])
+        paper = store.rows([tasks[1].key])
+    finally:
+        store.close()
+    assert {r["verdict"] for r in damped if r["claim"] == HURWITZ_ROW} == {"yes"}
+    assert {r["verdict"] for r in paper if r["claim"] == HURWITZ_ROW} == {"no"}
+    assert [s["synchronizes"] for s in summary_rows(damped)] == ["no H2 (A Hurwitz)"]
+    assert [s["synchronizes"] for s in summary_rows(paper)] == ["no (no spanning tree)"]
+    # the row is a fact about the model, not a claim counted among the verdicts
+    assert HURWITZ_ROW not in summary_rows(damped)[0]["verdicts"]
+    # a checkpoint from before the row (no Hurwitz fact): not decided, and the legend says so
+    old = [r for r in damped if r["claim"] != HURWITZ_ROW]
+    assert [s["synchronizes"] for s in summary_rows(old)] == ["no? (no spanning tree)"]
+    assert "'no?'" in summary_table(old)[-1]

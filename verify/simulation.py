@@ -46,7 +46,8 @@ class SimulationResult:
 def _skipped(ws, figures, cases):
     from verify.numerics.conditions import spanning_tree
     from verify.report.figures_paper import FIGURE_MAX_N, example_name
-    from verify.report.report_doc import CONSEQUENCES
+    from proofs.conditions import no_spanning_tree_consequence
+    from verify.numerics.conditions import is_hurwitz
 
     drawn = {rec.name for rec in figures}
     out = []
@@ -58,7 +59,8 @@ def _skipped(ws, figures, cases):
         elif g.N > FIGURE_MAX_N:
             why = f"N = {g.N} > {FIGURE_MAX_N} (the panels draw every agent)"
         elif spanning_tree(g).holds is False:
-            why = f"no directed spanning tree: {CONSEQUENCES['cond.spanning_tree']}"
+            why = ("no directed spanning tree: "
+                   + no_spanning_tree_consequence(is_hurwitz(ws.model.A, ws.tol)))
         else:
             why = "a loop could not be built or its norms not certified (see verify run)"
         out.append((g.name, why))

@@ -174,6 +174,8 @@ def _task_rows(task):
     from verify.claims.records import norms_record
     from verify.core.threads import limited_blas
     from verify.claims.workspace import CaseSpec
+    from verify.numerics.conditions import is_hurwitz
+    from verify.report.sweep_report import HURWITZ_ROW
 
     with limited_blas():
         sel = api.selection(model=task.model, graphs=[task.graph], rho=[task.rho],
@@ -195,6 +197,11 @@ def _task_rows(task):
 
         run = api.run(sel, on_result=timed)
         graph = sel.graphs[0]
+        t0 = time.time()
+        hurwitz = is_hurwitz(sel.model.A, run.workspace.tol)
+        rows.append({"claim": HURWITZ_ROW, "lhs": None, "rhs": None,
+                     "verdict": {True: "yes", False: "no"}.get(hurwitz, "unknown"),
+                     "seconds": time.time() - t0, "reason": None})
         delta = "auto" if task.delta == "auto" else float(task.delta)
         for protocol in ("full", "partial"):
             t0 = time.time()

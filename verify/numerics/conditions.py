@@ -58,6 +58,7 @@ from verify.numerics.conditions_zeros import (INFINITE_EIG_FACTOR, NORMAL_RANK_S
 
 __all__ = ["Condition", "closed_lhp", "spanning_tree", "stabilizable", "detectable",
            "min_phase_left_invertible", "im_E_in_im_B", "invariant_zeros", "hurwitz_exact",
+           "is_hurwitz",
            "RANK_FACTOR", "RESIDUAL_FACTOR", "INFINITE_EIG_FACTOR", "NORMAL_RANK_SAMPLES",
            "NORMAL_RANK_SEED", "EXACT_MAX_ORDER", "EXACT_MAX_MINORS", "EXACT_IMAGE_MAX_ROWS",
            "EXACT_SPECTRUM_MAX_ORDER", "constants"]
@@ -282,6 +283,22 @@ def closed_lhp(A, tol=DEFAULT):
     """(b): every eigenvalue of A has Re <= 0, decided exactly on the stored A for
     n <= ``EXACT_SPECTRUM_MAX_ORDER`` (float64 beside it, :func:`_closed_lhp_float`)."""
     return _cached("closed_lhp", _array_key(A), tol)
+
+
+def is_hurwitz(A, tol=DEFAULT):
+    """Whether every eigenvalue of A has Re < 0, from the decision of :func:`closed_lhp`:
+    True, False, or None when that decision is undecided or leaves the axis undecided.
+
+    An eigenvalue in the open right half plane is False; otherwise the exact counts decide
+    where closed_lhp used them (no root on the axis), and the float64 test where it did not
+    (every computed real part below minus the error band)."""
+    cond = closed_lhp(A, tol)
+    if cond.holds is not True:
+        return cond.holds
+    data = cond.data
+    if "n_axis" in data:
+        return data["n_axis"] == 0
+    return bool(data["max_real_part"] < -data["band"]) or None
 
 
 def stabilizable(A, B, tol=DEFAULT):

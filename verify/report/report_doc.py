@@ -121,11 +121,14 @@ def hypothesis_failed(claim_id, verdict):
     return claim_id.startswith("cond.") and verdict == "not_applicable"
 
 
-#: What a failed hypothesis means for the agents, where the paper's necessity says it.
-CONSEQUENCES = {
-    "cond.spanning_tree": "the theorems do not apply, and unless A is Hurwitz no protocol "
-                          "synchronizes these agents (nec.spanning_tree)",
-}
+def consequence(c):
+    """What a failed hypothesis (a claim of results.json) means for the agents, where the
+    paper's necessity says it; None for the others."""
+    if c.get("id") == "cond.spanning_tree":
+        from proofs.conditions import no_spanning_tree_consequence
+
+        return no_spanning_tree_consequence((c.get("details") or {}).get("a_hurwitz"))
+    return None
 
 #: The claim fields a reader reads as prose (labels and citation keys named there).
 _PROSE = ("ref", "statement", "reason", "coverage", "method")
@@ -478,8 +481,7 @@ def finding_text(c):
     """A finding's whole text: the reason, and what a failed hypothesis means."""
     text = " ".join(str(c.get("reason", "")).split())
     if _finding_kind(c) == HYPOTHESIS_FAILS:
-        text += (f"; {CONSEQUENCES[c['id']]}" if c["id"] in CONSEQUENCES else
-                 "; the theorems' claims do not apply to this input")
+        text += "; " + (consequence(c) or "the theorems' claims do not apply to this input")
     return text
 
 

@@ -15,6 +15,17 @@ __all__ = ["summary_rows", "summary_table", "failed_rows", "h2_figures", "write_
            "markdown"]
 
 NORM_ROWS = ("norms.h2_xbar.full", "norms.h2_xbar.partial")
+#: The row holding whether the model's A is Hurwitz (verdict yes, no or unknown): what a
+#: graph without a spanning tree means for the agents depends on it.
+HURWITZ_ROW = "model.a_hurwitz"
+#: What the summary's "synchronizes" column says, for the legend under it.
+SYNCHRONIZES_LEGEND = (
+    "synchronizes: yes, every *.sync claim holds; no, one is violated, or the graph has no "
+    "spanning tree and A is not Hurwitz; 'no H2 (A Hurwitz)', no spanning tree but A Hurwitz: "
+    "without disturbance the states may still tend to 0, but rho does not attenuate the "
+    "disturbance between parts that hear nobody outside; 'no?', no spanning tree and A not "
+    "known to be Hurwitz; ?, not decided (a *.sync claim inconclusive or not run: see the "
+    "verdicts)")
 #: One color per family in every panel; the marker tells the other parameter (rho or N).
 FAMILY_COLORS = {"path": "C0", "ring": "C1", "star": "C2", "complete": "C3", "random": "C4",
                  "nospan": "C5"}
@@ -27,12 +38,15 @@ def _shown(verdict, claim):
     return HYPOTHESIS_FAILS if hypothesis_failed(claim, verdict) else verdict
 
 
-def _synchronizes(verdicts):
-    """yes when every *.sync claim holds, no when one is violated or the spanning tree fails,
-    ? otherwise (or when no sync claim ran)."""
+def _synchronizes(verdicts, hurwitz=()):
+    """yes when every *.sync claim holds, no when one is violated or the spanning tree fails
+    (A not Hurwitz: ``hurwitz``, the verdicts of the HURWITZ_ROW, says), ? otherwise (or when
+    no sync claim ran). See SYNCHRONIZES_LEGEND."""
     sync = {c: v for c, v in verdicts.items() if c.endswith(".sync")}
     if HYPOTHESIS_FAILS in verdicts.get("cond.spanning_tree", {}):
-        return "no (no spanning tree)"
+        if set(hurwitz) == {"yes"}:
+            return "no H2 (A Hurwitz)"
+        return "no (no spanning tree)" if set(hurwitz) == {"no"} else "no? (no spanning tree)"
     if any("violated" in v for v in sync.values()):
         return "no"
     if sync and all(set(v) == {"holds"} for v in sync.values()):
@@ -54,7 +68,11 @@ def summary_rows(rows, patterns=None):
     for (family, N), rs in sorted(groups.items()):
         verdicts = defaultdict(lambda: defaultdict(int))
         h2 = defaultdict(list)
+        hurwitz = set()
         for r in rs:
+            if r["claim"] == HURWITZ_ROW:
+                hurwitz.add(r["verdict"])
+                continue
             if r["claim"] in NORM_ROWS:
                 if r["verdict"] == "ok" and r["lhs"] is not None:
                     h2[r["claim"].rsplit(".", 1)[1]].append(r["lhs"])
@@ -66,7 +84,7 @@ def summary_rows(rows, patterns=None):
         tasks = len({(r["seed"], r["rho"]) for r in rs})
         verdicts = {c: dict(v) for c, v in sorted(verdicts.items())}
         out.append({"family": family, "N": N, "tasks": tasks, "verdicts": verdicts,
-                    "synchronizes": _synchronizes(verdicts),
+                    "synchronizes": _synchronizes(verdicts, hurwitz),
                     "h2_full": _range(h2["full"]), "h2_partial": _range(h2["partial"])})
     return out
 
@@ -95,7 +113,7 @@ def summary_table(rows, patterns=None):
         lines.append(f"{s['family']:<9} {s['N']:>6} {s['tasks']:>5}  {s['synchronizes']:<21} "
                      f"{_fmt_range(s['h2_full']):>19}  {_fmt_range(s['h2_partial']):>19}  "
                      f"{_fmt_verdicts(s['verdicts'])}")
-    return lines
+    return lines + [SYNCHRONIZES_LEGEND]
 
 
 def h2_figures(rows, outdir):
