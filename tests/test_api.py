@@ -131,3 +131,40 @@ def test_models_as_dicts_and_tuples_of_arrays():
         verify.load_model({"A": paper.A, "B": paper.B})
     with pytest.raises(InputError, match="^model: expected a tuple"):
         verify.load_model((paper.A, paper.B))
+
+
+def test_the_papers_delta_is_the_default_on_the_papers_model_only():
+    from verify.claims.workspace import PAPER_DELTA, PAPER_RHO
+
+    def paper_cases(sel):
+        return [(c.rho, c.delta) for c in sel.cases if c.origin == "paper"]
+
+    assert paper_cases(verify.selection(graphs=["paper-N3"])) == [
+        (r, PAPER_DELTA) for r in PAPER_RHO]
+    # another model: the paper's rho, at delta = auto (0.0004 is the paper's choice for its
+    # triple integrator)
+    other = verify.selection(model="double-integrator", graphs=["ring:4"])
+    assert paper_cases(other) == [(r, "auto") for r in PAPER_RHO]
+    # an explicit delta is the user's on every model
+    given = verify.selection(model="double-integrator", graphs=["ring:4"], delta=0.001)
+    assert {d for _, d in paper_cases(given)} == {0.001}
+
+
+def test_the_sweeps_default_delta_follows_the_model(tmp_path):
+    from verify import sweep as _sweep
+
+    seen = []
+    real = _sweep.plan
+
+    def recorded(*args, **kwargs):
+        tasks = real(*args, **kwargs)
+        seen.extend(t.delta for t in tasks)
+        return []
+
+    import unittest.mock as mock
+
+    with mock.patch.object(_sweep, "plan", recorded):
+        verify.run_sweep(db=str(tmp_path / "a.sqlite"), families="path", N="4", rho="4")
+        verify.run_sweep(db=str(tmp_path / "b.sqlite"), families="path", N="4", rho="4",
+                         model="double-integrator")
+    assert seen == ["0.0004", "auto"]

@@ -205,3 +205,22 @@ def test_simulate_says_which_rho_it_leaves_out(tmp_path):
     assert code == 0 and "not drawn: 3" in text
     doc = json.loads((tmp_path / "s" / "simulate.json").read_text())
     assert "not drawn: 3" in doc["notes"][0]
+
+
+def test_simulate_on_the_papers_model_uses_the_selections_rho_and_delta(tmp_path):
+    # the paper's model with --rho (and --delta): the user's cases, not the paper's example
+    # in its name
+    code, _ = _cli("simulate", "--model", "paper", "--graph", "paper-N3", "--rho", "2,3",
+                   "--delta", "0.001", "--out", str(tmp_path / "s"))
+    assert code == 0
+    (fig,) = json.loads((tmp_path / "s" / "simulate.json").read_text())["figures"]
+    assert [(r["rho"], r["delta"]) for r in fig["data"]["noise"]] == [(2.0, 0.001),
+                                                                      (3.0, 0.001)]
+    assert not fig["title"].startswith("Figure 2")
+    # negative control: the default selection is the paper's example, named as such
+    code, _ = _cli("simulate", "--graph", "paper-N3", "--out", str(tmp_path / "p"))
+    assert code == 0
+    (fig,) = json.loads((tmp_path / "p" / "simulate.json").read_text())["figures"]
+    assert [(r["rho"], r["delta"]) for r in fig["data"]["noise"]] == [
+        (4.0, 0.0004), (6.0, 0.0004), (10.0, 0.0004)]
+    assert fig["title"].startswith("Figure 2 (Case I")

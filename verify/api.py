@@ -21,7 +21,7 @@ from pathlib import Path
 from verify.core import progress
 from verify.core.threads import with_limited_blas
 from verify.core.errors import InputError, api_names
-from verify.claims.workspace import Selection, Workspace
+from verify.claims.workspace import PAPER_DELTA, Selection, Workspace
 from verify.systems.graph import Graph
 from verify.systems.model import AgentModel
 # the selection and the run, exposed here with the other commands' functions
@@ -350,11 +350,11 @@ DELTA_FIGURE_RHO = (4.0, 10.0)
 
 
 def delta_figure_rhos(ws):
-    """The rho of the H2-vs-delta figures: the paper's 4 and 10 on the paper's model, else
+    """The rho of the H2-vs-delta figures: the paper's 4 and 10 for the paper's example, else
     the smallest and the largest rho of the example's cases (the selection's own)."""
-    from verify.report.figures_paper import is_paper_model, example_cases
+    from verify.report.figures_paper import example_cases, paper_example
 
-    if is_paper_model(ws.model):
+    if paper_example(ws):
         return DELTA_FIGURE_RHO
     rhos = sorted({r for r, _ in example_cases(ws)})
     return tuple(rhos[:1] + rhos[-1:]) if len(rhos) > 1 else tuple(rhos)
@@ -492,7 +492,7 @@ class SweepResult:
 
 
 @api_names
-def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.0004",
+def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta=None,
               model="paper", claims=None, workers=1, scheduler=None, out=None, quiet=True):
     """``verify sweep``: the claims on graph families, checkpointed in the SQLite file ``db``.
 
@@ -504,8 +504,9 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
         Of ``verify.sweep.FAMILIES`` (default: all six).
     N, seeds, rho : str or sequence
         Comma-separated or lists; seeds apply to ``random`` and ``nospan``.
-    delta : str
-        Protocol 2's delta, a number or ``auto``.
+    delta : str, optional
+        Protocol 2's delta, a number or ``auto``; default 0.0004 (the paper's) on the paper's
+        model, ``auto`` on another.
     model : str
         A built-in model or a model file (each task loads it).
     claims : str, optional
@@ -528,9 +529,13 @@ def run_sweep(*, db, families=None, N="10,100", seeds="1", rho="4,10", delta="0.
     rhos = _rho_list(rho)
     if not rhos:
         raise InputError("rho", "expected at least one rho")
+    agents = load_model(model)  # refused here, once, rather than in every task
+    if delta is None:
+        from verify.systems.model import is_builtin
+
+        delta = str(PAPER_DELTA) if is_builtin(agents, "paper") else "auto"
     delta_text = str(delta).strip()
     parse_delta(delta_text)
-    load_model(model)  # refused here, once, rather than in every task
     patterns = ",".join(_claim_patterns(claims if claims is not None else
                                         _sweep.DEFAULT_CLAIMS))
     if not isinstance(workers, int) or workers < 1:

@@ -147,9 +147,9 @@ def build_parser():
     swp.add_argument("--seeds", default="1", help="comma-separated seed values of the random "
                      "and nospan families, e.g. 1,2,3 (default: %(default)s)")
     swp.add_argument("--rho", default="4,10", help="comma-separated rho (default: %(default)s)")
-    swp.add_argument("--delta", default="0.0004", help="Protocol 2's delta: a number or "
-                     "'auto' (default: %(default)s, the paper's, which admits Q_rho only up to "
-                     "rho ~ 11: give auto for larger rho)")
+    swp.add_argument("--delta", help="Protocol 2's delta: a number or 'auto' (default: "
+                     "0.0004, the paper's, on the paper's model, which admits Q_rho only up to "
+                     "rho ~ 11: give auto for larger rho; auto on another model)")
     swp.add_argument("--model", default="paper", help="built-in name or file (default: paper)")
     swp.add_argument("--claims", default=None, help="comma-separated globs on claim ids "
                      "(default: the hypotheses and both synchronization claims)")

@@ -173,7 +173,8 @@ def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, see
     rho : sequence of float or str, optional
         Default: the paper's 4, 6, 10 and the sweep 1..1e4.
     delta : float or "auto", optional
-        Default: 0.0004 at the paper's rho, auto elsewhere; ``auto`` = delta_max(rho) / 2.
+        Default: 0.0004 at the paper's rho on the paper's model, auto elsewhere (another
+        model's paper rho included); ``auto`` = delta_max(rho) / 2.
     claims : str or list of str, optional
         Globs on claim ids (``"thm1.*"``); default every claim.
     seed : int
@@ -198,9 +199,12 @@ def selection(model="paper", graphs=None, rho=None, delta=None, claims=None, see
                  for g in graphs]
     if not graphs:
         raise InputError("graphs", "expected at least one graph")
+    from verify.systems.model import is_builtin
+
     loaded = distinct_graphs([_graph_of_list(g) for g in graphs], specs)
-    return Selection(load_model(model), loaded, default_cases(_rho_list(rho), _delta(delta)),
-                     _claim_patterns(claims), _seed(seed))
+    agents = load_model(model)
+    cases = default_cases(_rho_list(rho), _delta(delta), paper_model=is_builtin(agents, "paper"))
+    return Selection(agents, loaded, cases, _claim_patterns(claims), _seed(seed))
 
 
 def _graph_of_list(spec):

@@ -118,9 +118,9 @@ def simulate(sel, out):
 
 def _notes(ws, cases):
     """What the selection asked for and the panels do not draw (more than three rho)."""
-    from verify.report.figures_paper import is_paper_model
+    from verify.report.figures_paper import paper_example
 
-    if is_paper_model(ws.model):
+    if paper_example(ws):
         return []
     asked = sorted({c.rho for c in ws.selection.cases if c.origin == "user"})
     drawn = sorted({r for r, _ in cases})

@@ -149,15 +149,18 @@ def parse_delta(text):
     return v
 
 
-def default_cases(rhos=None, delta=None):
+def default_cases(rhos=None, delta=None, paper_model=True):
     """The paper's cases and the sweep, or the user's rho list with the user's delta.
 
     With neither --rho nor --delta: rho = 4, 6, 10 at delta = 0.0004 (the paper's) plus the
     sweep 1..1e4 at delta = auto. With --rho only: those rho at delta = auto. With --delta
-    only: the paper's rho and the sweep, all at that delta.
+    only: the paper's rho and the sweep, all at that delta. On another model than the
+    paper's (``paper_model`` False) the paper's rho are at delta = auto too: 0.0004 is the
+    paper's choice for its triple integrator, and may be far below another model's
+    delta_max (or above it).
     """
     if rhos is None:
-        d_paper = PAPER_DELTA if delta is None else delta
+        d_paper = (PAPER_DELTA if paper_model else "auto") if delta is None else delta
         d_sweep = "auto" if delta is None else delta
         cases = [CaseSpec(r, d_paper, "paper") for r in PAPER_RHO]
         cases += [CaseSpec(r, d_sweep, "sweep") for r in SWEEP_RHO]

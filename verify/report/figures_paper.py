@@ -35,7 +35,8 @@ from verify.systems.protocols import pairwise_selector
 from verify.claims.records import pairwise_h2, pairwise_max
 from verify.claims.workspace import PAPER_DELTA, PAPER_RHO
 
-__all__ = ["paper_figures", "example_cases", "example_name", "is_paper_model", "FIGURE_MAX_N"]
+__all__ = ["paper_figures", "example_cases", "example_name", "is_paper_model", "paper_example",
+           "FIGURE_MAX_N"]
 
 #: Figures are drawn for graphs with at most this many agents (the dense loops and a legible
 #: picture).
@@ -81,13 +82,25 @@ def _paper_label(graph):
     return None
 
 
+def paper_example(ws):
+    """True when the selection is the paper's example: its model, and its cases as the
+    default selection has them (rho = 4, 6, 10 at delta = 0.0004; no --rho, no --delta)."""
+    if not is_paper_model(ws.model):
+        return False
+    cases = ws.selection.cases
+    paper = sorted(c.rho for c in cases if c.origin == "paper")
+    return (not any(c.origin == "user" for c in cases) and paper == sorted(PAPER_RHO)
+            and all(c.delta == PAPER_DELTA for c in cases if c.origin == "paper"))
+
+
 def example_cases(ws):
-    """[(rho, delta)] of the example: the paper's (4, 6, 10 at 0.0004) on the paper's model; on
-    another model the selection's own cases (the rho given with --rho, else the paper's rho),
+    """[(rho, delta)] of the example: the paper's (4, 6, 10 at 0.0004) for the paper's example
+    (:func:`paper_example`); otherwise the selection's own cases (the rho given with --rho,
+    else the paper's rho),
     each delta as given or, for "auto", delta_max(rho) / 2, at most three (the smallest, the
     middle and the largest rho). A case whose delta admits no Q_rho is left out (the claims
     report it); when that leaves none, the same rho at delta = auto."""
-    if is_paper_model(ws.model):
+    if paper_example(ws):
         return [(r, PAPER_DELTA) for r in PAPER_RHO]
     chosen = ([c for c in ws.selection.cases if c.origin == "user"]
               or [c for c in ws.selection.cases if c.origin == "paper"])
@@ -310,7 +323,8 @@ def _data(sync, runs, pair, seed, noise_seed):
 
 
 def _graph_figure(ws, graph, cases, outdir, seed):
-    label = _paper_label(graph)
+    # "Figure 2 (Case I)" only where it is the paper's figure: its model, graph and cases
+    label = _paper_label(graph) if paper_example(ws) else None
     rng = np.random.default_rng(seed)
     rho0, delta0 = cases[0]
     sync = _sync_run(ws, graph, rho0, delta0, rng)
