@@ -35,6 +35,8 @@ FILES = {
     "model.json": '{"A": [[0, 1], [0, 0]], "B": [[0], [1]],',
     "model.txt": "A = 1\n",
     "empty.toml": "",
+    "good.toml": MODEL,
+    "good.csv": "2,1\n3,2\n",
     "self-loop.csv": "1,2\n2,2\n",
     "negative.csv": "1,2,-1\n2,3\n",
     "node-zero.csv": "0,1\n1,2\n",
@@ -159,6 +161,10 @@ CASES = [
     (["norms", "--graph", "{in}/graph-syntax.toml"],
      "--graph {in}/graph-syntax.toml: malformed TOML"),
     # output paths
+    (["run", "--model", "{in}/good.toml", "--json", "{in}/good.toml"], "--json"),
+    (["norms", "--graph", "{in}/good.csv", "--json", "{in}/good.csv"], "--json"),
+    (["report", "--model", "{in}/good.toml", "--out", "{in}"], "--out"),
+    (["export", "--graph", "{in}/good.csv", "--out", "{in}/good.csv"], "--out"),
     (["run", "--json", "{out}"], "--json"),
     (["run", "--json", ""], "--json"),
     (["run", "--json", "{in}/plain/r.json"], "--json"),
@@ -228,7 +234,10 @@ ENV_CASES = [
 
 
 def test_every_broken_file_differs_from_the_good_one():
-    assert all(text != MODEL for text in FILES.values())
+    # the good files are inputs that an output path must not replace
+    good = {"good.toml", "good.csv"}
+    assert FILES["good.toml"] == MODEL
+    assert all(text != MODEL for name, text in FILES.items() if name not in good)
 
 
 def _tree(folder):

@@ -18,6 +18,7 @@ Every command is a thin layer over :mod:`verify.api`.
 import argparse
 import os
 import sys
+from pathlib import Path
 
 import proofs  # noqa: F401 -- the paper's claims register with verify.claims
 
@@ -431,6 +432,29 @@ def _as_flag(exc, command):
     return InputError(flag, exc.expected) if flag in flags else exc
 
 
+def _refuse_overwriting_inputs(args):
+    """No output may replace an input: a --json or --out file that is the model, a graph
+    or the baseline file, or an --out folder (replaced whole) that holds one of them."""
+    inputs = [getattr(args, "model", None), getattr(args, "baseline", None),
+              *(getattr(args, "graph", None) or [])]
+    files = [Path(p).resolve() for p in inputs if isinstance(p, str) and Path(p).is_file()]
+    if not files:
+        return
+    folder_out = args.command in ("report", "simulate", "sweep")
+    for flag, value in (("--json", getattr(args, "json", None)),
+                        ("--out", getattr(args, "out", None)),
+                        ("--db", getattr(args, "db", None))):
+        if not isinstance(value, str) or value in ("", "-"):
+            continue
+        target = Path(value).resolve()
+        for f in files:
+            inside = flag == "--out" and folder_out and target in f.parents
+            if f == target or inside:
+                raise InputError(flag, f"expected a path that is not an input, got {value!r} "
+                                 f"({'it holds' if inside else 'it is'} the input {str(f)!r}, "
+                                 "which the output would replace)")
+
+
 #: The exit code of an interrupted command (128 + SIGINT, as a shell reports Ctrl-C).
 EXIT_INTERRUPTED = 130
 
@@ -455,6 +479,7 @@ def main(argv=None, out=None):
         from verify.claims.workspace import certify_enabled
 
         certify_enabled()        # a bad VERIFY_CERTIFY is bad input, before any work
+        _refuse_overwriting_inputs(args)
         with limited_blas():
             return COMMANDS[args.command](args, out)
     except KeyboardInterrupt:
