@@ -163,7 +163,7 @@ def gain_case(model, P, rho):
 
 @claims.claim(
     "thm1.hurwitz_A_rhoBBP",
-    ref="proof of Theorem 1: A - rho BB'P is asymptotically stable (from arespecial)",
+    ref="proof of Theorem 1: A - rho BB'P is asymptotically stable, from (arespecial)",
     statement="A - rho BB'P is Hurwitz for every rho >= 1, with P as Lyapunov certificate: "
               "(A - rho BB'P)'P + P(A - rho BB'P) = -I - (2 rho - 1) PBB'P.",
     uses=("are.P",))

@@ -426,3 +426,27 @@ def test_h2_against_delta_without_the_paper_mark(tmp_path):
     assert "the paper's" not in rec.caption and "delta_max / 2" in rec.caption
     marked = figures.h2_against_delta_figure(delta_records(), tmp_path, "g", 10.0)
     assert "the paper's delta" in marked.caption
+
+
+def test_a_figure_names_the_papers_labels_in_its_texts(tmp_path):
+    # titles built from a claim's reference carry the paper's labels; the image, its title
+    # and its caption name them, a citation in short form where room is scarce
+    import matplotlib.pyplot as plt
+
+    from verify.report.figure_files import save_figure
+
+    fig, ax = plt.subplots()
+    ax.set_title("thm1.bound_M (Theorem 1 (mainthm2), end of the proof)")
+    ax.set_xlabel(r"$\rho$ via [stoorvogel-saberi-zhang-liu-ejc, Lemma 3]")
+    ax.plot([1, 2], [1, 2], label="from (arespecial3)")
+    ax.legend()
+    rec = save_figure(fig, tmp_path, "f", "s", "via (tweinf) and [saberi-lin-stoorvogel]",
+                      "caption with (mainthm4) and [stoorvogel-saberi-zhang-liu-ejc]")
+    texts = [t.get_text() for t in fig.findobj(plt.Text)]
+    plt.close(fig)
+    assert "thm1.bound_M (Theorem 1, end of the proof)" in texts
+    assert r"$\rho$ via [Stoorvogel et al., Lemma 3]" in texts          # math text untouched
+    assert "from (the Riccati equation of Q_rho)" in texts
+    assert rec.title == "via (the L2 bound on e-bar in Theorem 2's proof) and [Saberi et al.]"
+    assert rec.caption == ("caption with (Theorem 2) and [Stoorvogel, Saberi, Zhang and Liu "
+                           "(European Journal of Control)]")

@@ -15,6 +15,7 @@ from pathlib import Path
 import matplotlib
 
 from verify.report import readable_mode
+from verify.report.paper_names import readable
 
 matplotlib.use("Agg")  # figures are files: never ask for a display
 
@@ -87,6 +88,8 @@ def save_figure(fig, outdir, name, section, title, caption, data=None):
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
+    _name_the_labels(fig)
+    title, caption = readable(title, short=True), readable(caption)
     files = {}
     for fmt in FORMATS:
         target = outdir / f"{name}.{fmt}"
@@ -101,6 +104,19 @@ def save_figure(fig, outdir, name, section, title, caption, data=None):
             raise
         files[fmt] = target
     return FigureRecord(name, section, title, caption, files, dict(data or {}))
+
+
+def _name_the_labels(fig):
+    """Every text drawn in ``fig`` (titles, axis labels, legends, notes) with the paper's
+    labels and citation keys as names, as the report's prose has them: many are built from
+    a claim's reference (``Theorem 1 (mainthm2)``)."""
+    from matplotlib.text import Text
+
+    for text in fig.findobj(Text):
+        shown = text.get_text()
+        named = readable(shown, short=True)  # a figure has less room than the prose
+        if named != shown:
+            text.set_text(named)
 
 
 def _metadata(fmt):

@@ -235,7 +235,8 @@ def delta_max_figure(claim, outdir, names):
     ax.set_ylabel(r"$\delta_{max}(\rho)$ (dimensionless)")
     ax.grid(True, which="major", alpha=0.3)
     ax.legend(loc="lower left", fontsize=8)
-    fig.suptitle("are.Q: the largest delta admitting Q_rho > 0 in (arespecial3), against rho",
+    fig.suptitle("are.Q: the largest delta admitting Q_rho > 0 in the Riccati equation of "
+                 "Q_rho, against rho",
                  fontsize=11)
     undrawn = len(pts) - len(good)
     caption = _delta_caption(claim, good, fit, explicit, undrawn)
@@ -284,7 +285,8 @@ def _mark_explicit(ax, explicit):
 
 
 def _delta_caption(claim, good, fit, explicit, undrawn):
-    parts = [f"are.Q: delta_max(rho), the largest delta for which (arespecial3) has a positive "
+    parts = [f"are.Q: delta_max(rho), the largest delta for which the Riccati equation of Q_rho "
+             "has a positive "
              f"definite solution Q_rho (admissible deltas form (0, delta_max)), at "
              f"{len(good)} rho from {fmt(good[0][0], 3)} to {fmt(good[-1][0], 3)}; log-log, rho "
              "and delta dimensionless. Filled circles: float64; open squares: high precision. "

@@ -54,14 +54,16 @@ _PART = re.compile(r"\b(Theorem \d+) (\d)\b")
 _CITE = re.compile(r"\[([a-z]+(?:-[a-z0-9]+)+)((?:, [^\]]+)?)\]")
 
 
-def _author_list(key):
+def _author_list(key, short=False):
     parts = key.split("-")
     venue = None
     if parts[-1] in VENUES:
         venue = VENUES[parts.pop()]
     names = [p.capitalize() for p in parts]
+    if short and len(names) > 2:
+        return f"{names[0]} et al."
     text = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
-    return text + (f" ({venue})" if venue else "")
+    return text + (f" ({venue})" if venue and not short else "")
 
 
 def _label(match):
@@ -74,8 +76,11 @@ def _label(match):
     return f"{before}({name})"
 
 
-def readable(text):
+def readable(text, short=False):
     """``text`` with the paper's labels and citation keys replaced by their names.
+
+    With ``short`` (the text drawn in a figure) a citation of more than two authors is
+    "First et al." and no venue is named.
 
     >>> readable("Theorem 1 (mainthm2) 1(d) (eqtc)")
     'Theorem 1, part 1(d) (im E in im B)'
@@ -90,4 +95,4 @@ def readable(text):
     text = pattern.sub(_label, text)
     # "Theorem 1 (mainthm2) 1(d)" is part 1(d) of Theorem 1, not "Theorem 1 1(d)"
     text = _PART.sub(r"\1, part \2", text)
-    return _CITE.sub(lambda m: f"[{_author_list(m.group(1))}{m.group(2)}]", text)
+    return _CITE.sub(lambda m: f"[{_author_list(m.group(1), short)}{m.group(2)}]", text)

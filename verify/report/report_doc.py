@@ -29,7 +29,7 @@ SECTIONS = (
      "The conditions of Theorems 1 and 2 on the model and the graph, and the claim that "
      "they are necessary (part 1, 'only if')."),
     (("lemma1",), "Lemma 1: the spectrum of L-bar", ""),
-    (("are.",), "The Riccati equations (arespecial) and (arespecial3)", ""),
+    (("are.",), "The Riccati equations of P and Q_rho", ""),
     (("thm1",), "Theorem 1: Protocol 1 (full-state coupling)", ""),
     (("thm2",), "Theorem 2: Protocol 2 (partial-state coupling)", ""),
     (("stoch.", "example."), "The numerical example and the stochastic interpretation",
