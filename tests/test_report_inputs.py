@@ -4,7 +4,8 @@ names (issue 21): on hand-made documents, each with the case that must not pass.
 import re
 from pathlib import Path
 
-from verify.report import paper_names, report_doc, report_html, report_inputs
+from verify.claims import paper_names
+from verify.report import report_doc, report_html, report_inputs
 
 PAPER = Path(__file__).resolve().parents[1].parent / "shared" / "seed"
 

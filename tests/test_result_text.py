@@ -68,7 +68,7 @@ def test_not_applicable_claims_are_not_counted_as_unproved():
 def test_the_terminal_names_the_papers_labels(capsys):
     # the necessity claims cite the protocol form (protoco1) and the Riccati equation
     # (arespecial); the terminal prints names, results.json keeps the labels
-    from verify.report.paper_names import LABELS
+    from verify.claims.paper_names import LABELS
 
     run = verify.run(model="oscillator", graphs=["ring:4"], rho=[2, 8],
                      claims=["nec.closed_lhp"])
@@ -82,3 +82,19 @@ def test_the_terminal_names_the_papers_labels(capsys):
     assert "(protoco1)" in run["nec.closed_lhp"].reason      # the recorded text, unchanged
     # the counts and graphs of the witness read as text, not as Python containers
     assert "{'" not in printed and "['" not in printed
+
+
+def test_a_claims_result_prints_as_a_paragraph_not_as_a_dataclass():
+    run = verify.run(model="oscillator", graphs=["ring:4"], rho=[2, 8],
+                     claims=["nec.closed_lhp", "cond.stabilizable"])
+    result = run["nec.closed_lhp"]
+    text = str(result)
+    assert text.startswith("nec.closed_lhp: holds (symbolic): witness:")
+    assert "\n" not in text and "Case(" not in text and "np.float64" not in text
+    assert "(protoco1)" not in text and "the protocol form of Problem 1" in text
+    assert len(repr(result)) <= 170 and repr(result).startswith("<Result nec.closed_lhp")
+    # the whole account is the command's --explain
+    code, printed = _cli("run", "--model", "oscillator", "--graph", "ring:4", "--rho", "2,8",
+                         "--claims", "nec.closed_lhp,cond.stabilizable", "--explain",
+                         "nec.closed_lhp", "-q")
+    assert run.explain("nec.closed_lhp") in printed

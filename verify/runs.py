@@ -247,6 +247,12 @@ class RunResult:
     command: list = field(default_factory=list)
     _figures: list | None = field(default=None, repr=False)
 
+    def explain(self, claim_id):
+        """The whole account of one claim, as ``verify run --explain ID`` prints it."""
+        from verify.report import explain
+
+        return explain(self[claim_id])
+
     def __getitem__(self, claim_id):
         for r in self.results:
             if r.claim.id == claim_id:

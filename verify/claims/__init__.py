@@ -97,6 +97,20 @@ class Result:
         if self.witness is not None:
             self.witness = _plain(self.witness)
 
+    def __str__(self):
+        """One paragraph: id, verdict, rigor, margin and the whole reason (``RunResult.explain``
+        and ``verify run --explain ID`` give the whole account)."""
+        margin = "" if self.margin is None else f", margin {self.margin:+.3g} ({self.margin_kind})"
+        from verify.claims.paper_names import readable
+
+        return (f"{self.claim.id}: {self.verdict.value} ({rigor_label(self)}){margin}: "
+                f"{readable(' '.join(str(self.reason).split()))}")
+
+    def __repr__(self):
+        # the dataclass's repr would print every case, tolerance and detail
+        text = str(self)
+        return f"<Result {text if len(text) <= 160 else text[:157] + '...'}>"
+
     def to_dict(self):
         return {
             "id": self.claim.id, "ref": self.claim.ref, "statement": self.claim.statement,

@@ -17,7 +17,7 @@ from verify.core.version import __version__
 from verify.claims import rigor_label
 from verify.core.commit import source_commit
 from verify.core.errors import InputError
-from verify.report.paper_names import readable
+from verify.claims.paper_names import readable
 
 RESULTS_SCHEMA = "verify.results/1"
 #: The revision of the results document within verify.results/1: 1.1 adds each claim's
@@ -276,7 +276,7 @@ def one_line(text):
 
 def shown(text):
     """Text as a person reads it in the terminal: on one line, the paper's labels and
-    citation keys as names (:func:`verify.report.paper_names.readable`; ``results.json``
+    citation keys as names (:func:`verify.claims.paper_names.readable`; ``results.json``
     keeps the labels)."""
     return readable(one_line(text))
 

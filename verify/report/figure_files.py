@@ -15,7 +15,7 @@ from pathlib import Path
 import matplotlib
 
 from verify.report import readable_mode
-from verify.report.paper_names import readable
+from verify.claims.paper_names import readable
 
 matplotlib.use("Agg")  # figures are files: never ask for a display
 

@@ -71,7 +71,7 @@ class ReportContent:
 
     def claims(self):
         """The claims as a reader sees them: the paper's labels and citation keys in their
-        text fields named (``verify.report.paper_names``); ``doc`` keeps them as recorded."""
+        text fields named (``verify.claims.paper_names``); ``doc`` keeps them as recorded."""
         if getattr(self, "_readable", None) is None:
             self._readable = [_named(c) for c in self.doc.get("claims", [])]
         return self._readable
@@ -135,7 +135,7 @@ _PROSE = ("ref", "statement", "reason", "coverage", "method")
 
 
 def _named(claim):
-    from verify.report.paper_names import readable
+    from verify.claims.paper_names import readable
 
     out = dict(claim)
     for key in _PROSE:

@@ -592,15 +592,9 @@ def builtin_model(name: str) -> AgentModel:
 
 
 def is_builtin(model: AgentModel, name: str) -> bool:
-    """True when ``model`` holds the built-in model ``name``'s matrices exactly (by content,
-    whatever its name): ``is_builtin(m, "paper")`` asks whether m is the paper's example.
-
-    Parameters
-    ----------
-    model : AgentModel
-    name : str
-        One of :data:`BUILTIN_MODEL_NAMES`.
-    """
+    """True when ``model`` holds the matrices of the built-in model ``name`` (one of
+    :data:`BUILTIN_MODEL_NAMES`) exactly, whatever it is called: ``is_builtin(m, "paper")``
+    asks whether m is the paper's example."""
     ref = builtin_model(name)
     return all(getattr(model, k).shape == getattr(ref, k).shape
                and np.array_equal(getattr(model, k), getattr(ref, k)) for k in "ABCE")

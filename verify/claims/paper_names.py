@@ -1,4 +1,4 @@
-"""The paper's LaTeX labels and citation keys as a reader names them, for the reports.
+"""The paper's LaTeX labels and citation keys as a reader names them, for what a person reads.
 
 The claims keep the paper's labels (``Theorem 1 (mainthm2)``, ``(arespecial3)``,
 ``[saberi-lin-stoorvogel, Theorem 2.3]``) in ``results.json``, where a script may match on
