@@ -127,3 +127,32 @@ def test_bad_rho_delta(paper, bad):
         riccati.solve_Q(paper, bad, 0.001)
     with pytest.raises(InputError, match="delta"):
         riccati.solve_Q(paper, 4.0, bad)
+
+
+@pytest.mark.parametrize("delta", [0.01, 10.0])
+def test_a_delta_above_delta_max_says_so_and_what_to_do(delta):
+    from verify import claims
+    from verify.claims import Verdict
+    from verify.claims.workspace import CaseSpec, Selection, Workspace
+    from verify.systems.graph_families import builtin_graph
+
+    claims.load_all()
+    ws = Workspace(Selection(builtin_model("paper"), [builtin_graph("paper-N3")],
+                             [CaseSpec(4.0, delta, "user")]))
+    with pytest.raises(NotApplicableError) as exc:
+        ws.Q(4.0, delta)
+    dmax = riccati.delta_max(builtin_model("paper"), 4.0)
+    assert str(exc.value).startswith(f"delta = {delta:g} > delta_max(4) = {dmax:.6g}")
+    assert "use a smaller delta, or auto" in str(exc.value)
+    result = claims.REGISTRY["are.Q"].check(ws)
+    assert result.verdict is Verdict.NOT_APPLICABLE and "> delta_max(4)" in result.reason
+
+
+def test_a_delta_below_delta_max_is_not_told_to_shrink():
+    # negative control: an admissible delta solves; the advice appears only above delta_max
+    from verify.claims.workspace import CaseSpec, Selection, Workspace
+    from verify.systems.graph_families import builtin_graph
+
+    ws = Workspace(Selection(builtin_model("paper"), [builtin_graph("paper-N3")],
+                             [CaseSpec(4.0, 0.001, "user")]))
+    assert ws.Q(4.0, 0.001).X.shape == (3, 3)

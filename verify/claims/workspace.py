@@ -265,16 +265,35 @@ class Workspace:
         def compute():
             try:
                 return riccati.solve_Q_checked(self.model, rho, delta, self.tol)
+            except NotApplicableError as exc:
+                raise self._beyond_delta_max(rho, delta, exc) from None
             except SolverError as exc:
                 if not self._high_precision_affordable():
                     raise
                 float_failure = str(exc)
-            sol = riccati_mp.solve_Q_mp(self.model, rho, delta)
+            try:
+                sol = riccati_mp.solve_Q_mp(self.model, rho, delta)
+            except NotApplicableError as exc:
+                raise self._beyond_delta_max(rho, delta, exc) from None
             out = riccati_mp.as_riccati_solution(self.model, rho, delta, sol)
             out.params["float64_failure"] = float_failure
             return out
 
         return self.memo(("Q", rho, delta), compute)
+
+    def _beyond_delta_max(self, rho, delta, exc):
+        """The NotApplicableError of a delta without Q_rho > 0, leading with what to do when
+        delta is above delta_max(rho) (the admissible deltas form (0, delta_max))."""
+        try:
+            dmax, _ = self.delta_max(rho)
+        except VerifyError:
+            return exc
+        if not delta > dmax:
+            return exc
+        return NotApplicableError(
+            f"delta = {delta:g} > delta_max({rho:g}) = {dmax:.6g}: (arespecial3) has no "
+            f"Q_rho > 0 at this delta (use a smaller delta, or auto = delta_max / 2); the "
+            f"solver: {exc}")
 
     # --- proofs in ball arithmetic (verify.certify*) --------------------------------------
     @property
