@@ -347,6 +347,9 @@ def test_table_and_json(ws, n3):
     text = design.format_table(out)
     assert "paper-N3" in text and "NO" in text          # the paper's rho misses at G = 0.01
     assert "not proved" in text
+    # every '-' in a row is explained under the table: the row's notes are printed
+    for r in out:
+        assert all(f"  note: {n}" in text for n in r.notes)
     for r in out:
         json.dumps(r.to_dict(), allow_nan=False)
         assert r.to_dict()["rho_paper_over_true"] < 1

@@ -452,9 +452,10 @@ DESIGN_NOTE = (
     "(Protocol 2); H2 >= G at every grid point below (monotonicity between grid points is "
     "not proved). rho_paper = M/G (Theorem 1), W/G (Theorem 2); rho_corr = (M_c/G)^2, "
     "(W_c/G)^2 (the corrected bounds M_c/sqrt(rho), W_c/sqrt(rho)); 'meets': the true H2 at "
-    "that rho is below G ('-': not computable there, see the reason). Protocol 2: delta = "
-    "auto = delta_max(rho)/2 at every rho, and the best delta of a grid of delta/delta_max "
-    "at rho_true is reported beside it.")
+    "that rho is below G ('-': not computed there; the notes under the table say why). "
+    "Protocol 2: delta = auto = delta_max(rho)/2 at every rho (or the --delta given); the "
+    "delta column is the one at rho_true, and the best delta of a grid of delta/delta_max "
+    "at rho_true is in the notes.")
 
 
 def _f(v, spec=".4g"):
@@ -492,4 +493,5 @@ def format_table(results):
     lines += ["", DESIGN_NOTE]
     for r in results:
         lines.append(f"{r.graph} {r.protocol} {r.output}: {r.reason}")
+        lines += [f"  note: {n}" for n in r.notes]
     return "\n".join(lines)
