@@ -185,8 +185,10 @@ def decide(estimate, se, exact, exact_error, stationary):
         return Verdict.INCONCLUSIVE, ("the discrete stationary identity X = Phi X Phi' + Q_h "
                                       "fails beyond its band: Gramian and discretization "
                                       "disagree")
-    return Verdict.INCONCLUSIVE, (f"{dev / se:.2f} standard errors: between {HOLD_SE:g} and "
-                                  f"{VIOLATION_SE:g}")
+    return Verdict.INCONCLUSIVE, (
+        f"off by {dev / se:.3f} standard errors, {(dev + exact_error) / se:.3f} with the H2 "
+        f"norm's error bound added: between {HOLD_SE:g} (holds) and {VIOLATION_SE:g} "
+        "(violated), not decided")
 
 
 def _mc_case(graph, rho, delta, name, enclosure, mc, j, base):

@@ -119,3 +119,25 @@ def test_every_label_of_the_paper_has_a_name():
 
 def test_claim_ids_break_only_after_dots():
     assert report_html._claim_id_html("thm1.bound_M") == "<code>thm1<wbr>.bound_M</code>"
+
+
+def test_a_reference_opening_with_a_label_is_not_double_bracketed():
+    assert paper_names.readable("(arespecial3), Protocol 2") == (
+        "the Riccati equation of Q_rho, Protocol 2")
+    # negative control: a label inside the text keeps its parentheses, a numbered name too
+    assert paper_names.readable("from (arespecial)") == "from (the Riccati equation of P)"
+    assert paper_names.readable("(mainthm2) 1(a)") == "(Theorem 1) 1(a)"
+
+
+def test_the_example_section_says_whose_example_it_draws():
+    from verify.report.figure_files import FigureRecord
+
+    def content(title):
+        fig = FigureRecord("example-g", "example", title, "caption", {}, {})
+        return report_doc.ReportContent(_doc([_claim("stoch.rms_equals_h2")]), [fig])
+
+    title = report_doc.SECTIONS[-1][1]
+    paper = dict((t, i) for t, i, *_ in content("Figure 2 (Case I, N = 3): ...").sections())
+    other = dict((t, i) for t, i, *_ in content("Example on graph ring:4 (N = 4)").sections())
+    assert paper[title].startswith("The paper's Figures 2 and 3 (whose images")
+    assert other[title] == report_doc.EXAMPLE_INTRO_OTHER

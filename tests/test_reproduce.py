@@ -475,3 +475,13 @@ def test_every_package_is_installed():
                  ["packages"])
     found = {p for p in setuptools.find_packages(root, include=["verify*", "proofs*"])}
     assert found <= listed and listed - found == {"verify.baselines"}
+
+
+def test_a_provenance_null_is_named_not_printed_as_none():
+    from verify.report.reproduce_compare import provenance_notes
+
+    notes = provenance_notes({"provenance": {"git": "abc", "packages": {"numpy": "2.0"}}},
+                             {"provenance": {"git": None, "packages": {}}})
+    assert "note: git differs: baseline abc, new none recorded" in notes
+    assert "note: package numpy differs: baseline 2.0, new none recorded" in notes
+    assert not any("None" in n for n in notes)

@@ -352,3 +352,12 @@ def test_rms_equals_h2_default_selection():
     res = claims.REGISTRY["stoch.rms_equals_h2"].check(ws)
     assert res.verdict is Verdict.HOLDS, res.reason
     assert len(res.cases) == 2 * 3 * 2 * 2
+
+
+def test_an_undecided_estimate_says_both_distances():
+    # 3.00 standard errors off, pushed over the hold threshold by the H2 error bound: the
+    # reason shows both numbers, not "3.00 standard errors: between 3 and 5"
+    verdict, reason = st.decide(estimate=1.0 + 3.0, exact=1.0, se=1.0, exact_error=0.01,
+                                 stationary=True)
+    assert verdict is Verdict.INCONCLUSIVE
+    assert "off by 3.000 standard errors, 3.010 with the H2 norm's error bound" in reason

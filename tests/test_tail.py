@@ -115,11 +115,6 @@ def test_predict_structural_rate_equal_to_the_bound_holds_without_a_crossing():
     assert d.crossing_rho is None
 
 
-def test_finite_crossings_are_printed_as_numbers():
-    assert tail._fmt_rho(2e6) == "2e+06"
-    assert tail._fmt_rho(float("inf")).startswith("beyond the float range")
-
-
 def test_predict_uses_and_checks_a_structural_rate():
     pts = series(lambda r: 2.0 / np.sqrt(r) * (1 + 1 / r))
     s = {"exponent": 0.5, "coefficient": 2.0, "argument": "test"}
@@ -785,3 +780,12 @@ def test_a_rung_the_claim_could_not_evaluate_stops_the_extension():
     d = tail.search_tail(case_at, cases, 1.0)
     assert len(calls) == 1 and d.kind == "unsettled" and d.verdict_hint == "inconclusive"
     assert "no admissible delta" in d.argument
+
+
+def test_finite_crossings_are_printed_as_numbers_and_infinite_ones_in_words():
+    import math
+
+    assert tail._near(2.5e7) == "near rho = 2.5e+07"
+    assert tail._from_about(2e6) == "from about rho = 2e+06"
+    assert tail._near(math.inf) == "only beyond the float range (rho > 1.8e308)"
+    assert tail._from_about(math.inf).startswith("only beyond")

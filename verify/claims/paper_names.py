@@ -86,12 +86,19 @@ def readable(text, short=False):
     'Theorem 1, part 1(d) (im E in im B)'
     >>> readable("via [saberi-lin-stoorvogel, Theorem 2.3] and (arespecial3)")
     'via [Saberi, Lin and Stoorvogel, Theorem 2.3] and (the Riccati equation of Q_rho)'
+    >>> readable("(arespecial3), Protocol 2")
+    'the Riccati equation of Q_rho, Protocol 2'
     """
     if not isinstance(text, str) or not text:
         return text
     labels = "|".join(re.escape(k) for k in sorted(LABELS, key=len, reverse=True))
     numbered = "|".join(re.escape(v) for v in set(LABELS.values()) if _NUMBERED.match(v))
     pattern = re.compile(rf"((?:{numbered}) )?\(({labels})\)")
+    # a text that opens with an equation's label (are.Q's "(arespecial3), Protocol 2") names
+    # it without the parentheses, which would double those the text is shown in
+    opening = re.match(rf"\(({labels})\)", text)
+    if opening and not _NUMBERED.match(LABELS[opening.group(1)]):
+        text = LABELS[opening.group(1)] + text[opening.end():]
     text = pattern.sub(_label, text)
     # "Theorem 1 (mainthm2) 1(d)" is part 1(d) of Theorem 1, not "Theorem 1 1(d)"
     text = _PART.sub(r"\1, part \2", text)

@@ -231,7 +231,7 @@ def predict(points, ratios, bound_exponent, structural=None):
         crossing = crossing_rho(top[0], r_top, growth)
         return TailDecision("ratio_grows", "violated",
                             f"{rate}: the ratio grows like rho^{growth:.3g}, so the bound "
-                            f"fails from about rho = {_fmt_rho(crossing)}",
+                            f"fails {_from_about(crossing)}",
                             crossing_rho=crossing, **base)
     if growth < -band:
         return TailDecision("ratio_decays", "holds",
@@ -246,7 +246,7 @@ def predict(points, ratios, bound_exponent, structural=None):
         return TailDecision("ratio_constant", "inconclusive",
                             f"{rate}: the rates agree within {band:g}, but the estimated ratio "
                             f"still grows like rho^{growth:.2g} (ratio {r_top:.4g} at rho = "
-                            f"{top[0]:g}; it would reach 1 near rho = {_fmt_rho(crossing)}): "
+                            f"{top[0]:g}; it would reach 1 {_near(crossing)}): "
                             "not decided", limit_ratio=r_top, crossing_rho=crossing, **base)
     ok = r_top < 1 - RATIO_MARGIN
     return TailDecision("ratio_constant", "holds" if ok else "inconclusive",
@@ -263,8 +263,15 @@ def crossing_rho(rho, ratio, growth):
     return math.exp(log_rho) if log_rho < math.log(sys.float_info.max) else math.inf
 
 
-def _fmt_rho(rho):
-    return f"{rho:.3g}" if math.isfinite(rho) else "beyond the float range (> 1.8e308)"
+_BEYOND_FLOATS = "only beyond the float range (rho > 1.8e308)"
+
+
+def _from_about(rho):
+    return f"from about rho = {rho:.3g}" if math.isfinite(rho) else _BEYOND_FLOATS
+
+
+def _near(rho):
+    return f"near rho = {rho:.3g}" if math.isfinite(rho) else _BEYOND_FLOATS
 
 
 def search_tail(case_at, cases, bound_exponent, structural=None, rho_limit=RHO_LIMIT,

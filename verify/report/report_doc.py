@@ -36,6 +36,11 @@ SECTIONS = (
      "The paper's Figures 2 and 3 (whose images are missing from its source) regenerated, "
      "and the RMS of the synchronization error under white noise against the H2 norm."),
 )
+#: The example section's introduction when its figures are not the paper's own (another
+#: model, graph, rho or delta than the paper's example).
+EXAMPLE_INTRO_OTHER = ("The panels of the paper's Figures 2 and 3 drawn for the selection's "
+                       "model, graphs and cases (not the paper's example), and the RMS of the "
+                       "synchronization error under white noise against the H2 norm.")
 #: The files a report folder holds (besides figures/).
 REPORT_FILES = ("results.json", "report.md", "report.html", "claims.tex")
 #: The file that marks a folder as a verify report (so a rerun may replace it).
@@ -91,6 +96,10 @@ class ReportContent:
             figs = [f for f in self.figures if f.section != INPUTS_SECTION and (
                 self.section_of(f.section) == title
                 or (f.section == "example" and title == SECTIONS[-1][1]))]
+            if title == SECTIONS[-1][1] and not any(
+                    f.section == "example" and f.title.startswith(("Figure 2", "Figure 3"))
+                    for f in figs):
+                intro = EXAMPLE_INTRO_OTHER
             if cs or figs:
                 out.append((title, intro, cs, figs))
         return out

@@ -581,11 +581,17 @@ def provenance_notes(baseline, new):
     notes = []
     for key in NOTED_PROVENANCE:
         if pb.get(key) != pn.get(key):
-            notes.append(f"note: {key} differs: baseline {pb.get(key)}, new {pn.get(key)}")
+            notes.append(f"note: {key} differs: baseline {_shown(pb.get(key))}, new "
+                         f"{_shown(pn.get(key))}")
     kb = pb.get("packages") if isinstance(pb.get("packages"), Mapping) else {}
     kn = pn.get("packages") if isinstance(pn.get("packages"), Mapping) else {}
     for name in sorted(set(kb) | set(kn)):
         if kb.get(name) != kn.get(name):
-            notes.append(f"note: package {name} differs: baseline {kb.get(name)}, "
-                         f"new {kn.get(name)}")
+            notes.append(f"note: package {name} differs: baseline {_shown(kb.get(name))}, "
+                         f"new {_shown(kn.get(name))}")
     return notes
+
+
+def _shown(value):
+    """A provenance value as a note prints it: null as 'none recorded', not Python's None."""
+    return "none recorded" if value is None else value
