@@ -711,3 +711,32 @@ def test_witness_numbers_are_python_numbers():
                witness={"lhs": np.float64(0.5), "cases": [np.int64(3), (np.float32(2.0),)],
                         "name": "g"})
     assert repr(r.witness) == "{'lhs': 0.5, 'cases': [3, (2.0,)], 'name': 'g'}"
+
+
+def test_a_checks_warnings_are_recorded_not_printed(capsys):
+    # numpy's overflow inside a check: in the result's details, counted once per place,
+    # and nothing on the terminal among the table's lines
+    import warnings
+
+    import numpy as np
+
+    from verify.claims import Claim, Result, Rigor, Verdict, _checked
+
+    def noisy(ws):
+        for _ in range(5):
+            np.float64(1e300) * np.float64(1e300)
+        warnings.warn("a note", UserWarning)
+        return Result(claim_, Verdict.HOLDS, Rigor.NUMERICAL, "fine")
+
+    claim_ = Claim("test.noisy", "ref", "statement", (), noisy)
+    result = _checked(claim_, None)
+    captured = capsys.readouterr()
+    assert captured.err == "" and captured.out == ""
+    records = {r["category"]: r for r in result.details["warnings"]}
+    assert records["RuntimeWarning"]["count"] == 5
+    assert "overflow" in records["RuntimeWarning"]["message"]
+    assert records["UserWarning"]["message"] == "a note"
+    # negative control: a quiet check has no warnings entry
+    quiet = Claim("test.quiet", "ref", "statement", (),
+                  lambda ws: Result(quiet, Verdict.HOLDS, Rigor.NUMERICAL, "fine"))
+    assert "warnings" not in _checked(quiet, None).details
