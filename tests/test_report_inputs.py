@@ -141,3 +141,13 @@ def test_the_example_section_says_whose_example_it_draws():
     other = dict((t, i) for t, i, *_ in content("Example on graph ring:4 (N = 4)").sections())
     assert paper[title].startswith("The paper's Figures 2 and 3 (whose images")
     assert other[title] == report_doc.EXAMPLE_INTRO_OTHER
+
+
+def test_a_weighted_graph_shows_its_weights(tmp_path):
+    weighted = {"name": "w", "N": 3, "edges": [[2, 1, 2.5], [3, 2, 1]]}
+    plain = {"name": "p", "N": 3, "edges": [[2, 1, 1], [3, 2, 1]]}
+    recs = report_inputs.graph_figures(_doc([], [weighted, plain]), tmp_path)
+    by = {r.data["graph"]: r for r in recs}
+    assert by["w"].data["weights_drawn"] and "weight a_ij" in by["w"].caption
+    # negative control: unit weights are not written
+    assert not by["p"].data["weights_drawn"] and "weight" not in by["p"].caption

@@ -13,6 +13,8 @@ __all__ = ["graph_figures", "inputs_markdown", "inputs_html", "DRAW_MAX_N", "EDG
            "SECTION"]
 
 DRAW_MAX_N = 50
+#: Weights other than 1 are written on the edges up to this many nodes.
+WEIGHTS_MAX_N = 20
 EDGES_SHOWN = 400
 SECTION = "inputs"
 
@@ -113,10 +115,20 @@ def graph_figures(doc, outdir):
         angle = np.pi / 2 - 2 * np.pi * np.arange(N) / N
         xy = np.column_stack([np.cos(angle), np.sin(angle)])
         fig, ax = plt.subplots(figsize=(4.2, 4.2))
-        for i, j, w in g.get("edges", []):
+        edges = g.get("edges", [])
+        # weights written on the edges where they differ from 1 and there is room
+        weighted = N <= WEIGHTS_MAX_N and any(w != 1 for *_, w in edges)
+        for i, j, w in edges:
             ax.annotate("", xy=xy[i - 1], xytext=xy[j - 1],
                         arrowprops={"arrowstyle": "-|>", "color": "0.35", "lw": 0.9,
                                     "shrinkA": 9, "shrinkB": 9})
+            if weighted:
+                # at a third of the way from the head: the two edges of a pair i <-> j
+                # keep their labels apart
+                x, y = xy[i - 1] + (xy[j - 1] - xy[i - 1]) / 3
+                ax.text(x, y, f"{w:g}", fontsize=7, color="#8c2d04", ha="center",
+                        va="center", bbox={"boxstyle": "round,pad=0.1", "fc": "white",
+                                           "ec": "none", "alpha": 0.8}, zorder=5)
         ax.scatter(xy[:, 0], xy[:, 1], s=260 if N <= 20 else 120, color="#dbe9f6",
                    edgecolor="#1f4e79", zorder=3)
         for n in range(N):
@@ -128,6 +140,8 @@ def graph_figures(doc, outdir):
         fig.tight_layout()
         out.append(save_figure(fig, outdir, f"graph-{k + 1}-{_safe_name(str(g.get('name')))}",
                                SECTION, title, f"{title}: an arrow j -> i for each edge "
-                               "(agent i hears agent j).", {"graph": g.get("name")}))
+                               "(agent i hears agent j)" + (", its weight a_ij written near "
+                                                            "its head" if weighted else "")
+                               + ".", {"graph": g.get("name"), "weights_drawn": weighted}))
         plt.close(fig)
     return out
