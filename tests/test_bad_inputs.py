@@ -160,6 +160,14 @@ CASES = [
      "--graph {in}/adjacency-diagonal.json: adjacency"),
     (["norms", "--graph", "{in}/graph-syntax.toml"],
      "--graph {in}/graph-syntax.toml: malformed TOML"),
+    # names too long for the file system (ENAMETOOLONG): refused, not an OSError
+    (["run", "--json", "{out}/" + "y" * 300 + ".json"], "--json"),
+    (["report", "--out", "{out}/" + "y" * 300], "--out"),
+    (["simulate", "--out", "{out}/" + "y" * 300], "--out"),
+    (["sweep", "--db", "{out}/" + "y" * 300], "--db"),
+    (["run", "--model", "{in}/" + "y" * 300 + ".toml"], "--model"),
+    (["run", "--graph", "{in}/" + "y" * 300 + ".csv"], "--graph"),
+    (["reproduce", "--baseline", "{in}/" + "y" * 300 + ".json"], "--baseline"),
     # output paths
     (["run", "--model", "{in}/good.toml", "--json", "{in}/good.toml"], "--json"),
     (["norms", "--graph", "{in}/good.csv", "--json", "{in}/good.csv"], "--json"),

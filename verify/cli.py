@@ -435,9 +435,15 @@ def _as_flag(exc, command):
 def _refuse_overwriting_inputs(args):
     """No output may replace an input: a --json or --out file that is the model, a graph
     or the baseline file, or an --out folder (replaced whole) that holds one of them."""
+    def existing_file(text):
+        try:
+            return Path(text).resolve() if Path(text).is_file() else None
+        except (OSError, ValueError):   # a name too long, a NUL: not a file; refused later
+            return None
+
     inputs = [getattr(args, "model", None), getattr(args, "baseline", None),
               *(getattr(args, "graph", None) or [])]
-    files = [Path(p).resolve() for p in inputs if isinstance(p, str) and Path(p).is_file()]
+    files = [f for f in (existing_file(p) for p in inputs if isinstance(p, str)) if f]
     if not files:
         return
     folder_out = args.command in ("report", "simulate", "sweep")
@@ -446,7 +452,10 @@ def _refuse_overwriting_inputs(args):
                         ("--db", getattr(args, "db", None))):
         if not isinstance(value, str) or value in ("", "-"):
             continue
-        target = Path(value).resolve()
+        try:
+            target = Path(value).resolve()
+        except (OSError, ValueError):
+            continue                    # check_output_path refuses it, naming the flag
         for f in files:
             inside = flag == "--out" and folder_out and target in f.parents
             if f == target or inside:

@@ -101,9 +101,9 @@ class Result:
     def __str__(self):
         """One paragraph: id, verdict, rigor, margin and the whole reason (``RunResult.explain``
         and ``verify run --explain ID`` give the whole account)."""
-        margin = "" if self.margin is None else f", margin {self.margin:+.3g} ({self.margin_kind})"
         from verify.claims.paper_names import readable
 
+        margin = "" if self.margin is None else f", margin {self.margin:+.3g} ({self.margin_kind})"
         return (f"{self.claim.id}: {self.verdict.value} ({rigor_label(self)}){margin}: "
                 f"{readable(' '.join(str(self.reason).split()))}")
 

@@ -45,6 +45,19 @@ def check_output_path(path, flag="--json"):
         return
     if not text.strip():
         raise InputError(flag, "expected a file path or '-', got ''")
+    try:
+        _check_output_file(text, flag)
+    except OSError as exc:  # a name too long for the file system, a loop of links, ...
+        raise InputError(flag, f"cannot write to {shown_path(text)!r} "
+                         f"({exc.strerror or type(exc).__name__})") from None
+
+
+def shown_path(text, limit=80):
+    """A path as an error line shows it: cut to ``limit`` characters."""
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _check_output_file(text, flag):
     p = Path(text)
     if p.is_dir() or text.endswith(("/", os.sep)):
         raise InputError(flag, f"expected a file path, got the directory {text!r}")

@@ -9,7 +9,7 @@ import tempfile
 from pathlib import Path
 
 from verify.core.errors import InputError
-from verify.report import probe_folder, readable_mode, to_json
+from verify.report import probe_folder, readable_mode, shown_path, to_json
 from verify.report.report_doc import MARKER, REPORT_FILES, markdown
 from verify.report.report_html import html_page, latex_table
 
@@ -31,6 +31,14 @@ def check_report_dir(path):
     text = str(os.fspath(path))
     if not text.strip():
         raise InputError("--out", "expected a folder path, got ''")
+    try:
+        _check_report_dir(text)
+    except OSError as exc:  # a name too long for the file system, a loop of links, ...
+        raise InputError("--out", f"cannot write to {shown_path(text)!r} "
+                         f"({exc.strerror or type(exc).__name__})") from None
+
+
+def _check_report_dir(text):
     p = Path(text)
     if p.exists() and not p.is_dir():
         raise InputError("--out", f"expected a folder, got the file {text!r}")

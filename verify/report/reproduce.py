@@ -20,7 +20,7 @@ from pathlib import Path
 
 import proofs  # noqa: F401 -- the paper's claims register with verify.claims
 from verify.core.errors import InputError, VerifyError
-from verify.report import one_line
+from verify.report import one_line, shown_path
 from verify.report.reproduce_compare import (ABSOLUTE_FLOOR, DEFAULT_TOLERANCE, RELATIVE_FLOOR,
                                              REPRODUCE_KEY, SCHEMA, SIDES, Difference, Tolerance,
                                              _number, claim_tolerance, compare, margin_tolerance,
@@ -80,10 +80,15 @@ def load_baseline(path):
     """
     text = os.fspath(path) if isinstance(path, os.PathLike) else str(path)
     p = Path(text)
-    if not p.exists() and text in SHIPPED:
-        p = shipped_baseline(text)
-    if not p.is_file():
-        what = "a directory" if p.is_dir() else "no such file"
+    try:
+        if not p.exists() and text in SHIPPED:
+            p = shipped_baseline(text)
+        regular, folder = p.is_file(), p.is_dir()
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise InputError("--baseline", f"cannot read {shown_path(text)!r}: "
+                         f"{exc.strerror or exc}") from None
+    if not regular:
+        what = "a directory" if folder else "no such file"
         raise InputError("--baseline", f"expected a results.json file or a shipped baseline's "
                          f"name ({', '.join(SHIPPED)}), got {text!r} ({what})")
     try:

@@ -131,9 +131,14 @@ def _parse_mapping(text, suffix, name):
 
 def _read_text(path, spec):
     """Read a graph file as UTF-8 text; missing or unreadable files raise InputError."""
-    if not path.exists():
+    try:
+        there, regular = path.exists(), path.is_file()
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise InputError("graph", f"cannot read {_show(str(spec), 80)}: "
+                         f"{exc.strerror or exc}") from None
+    if not there:
         raise InputError("graph", f"no such file {spec!r}")
-    if not path.is_file():
+    if not regular:
         raise InputError("graph", f"expected a graph file, got the directory {spec!r}")
     try:
         return path.read_bytes().decode("utf-8-sig")

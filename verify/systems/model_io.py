@@ -35,11 +35,23 @@ from verify.systems.model import (_BUILTINS, MODEL_FILE_SUFFIXES, AgentModel, _c
 __all__ = ["load_model"]
 
 
+def _exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except OSError:  # a name too long for the file system: no such file
+        return False
+
+
 def _read_bytes(path: Path, spec: str) -> bytes:
     """Read a model file, turning every OS error into an InputError."""
-    if not path.exists():
+    try:
+        there, regular = path.exists(), path.is_file()
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise InputError("model", f"cannot read {_clip(spec, 80)!r}: "
+                         f"{exc.strerror or exc}") from None
+    if not there:
         raise InputError("model", f"no such file {spec!r}")
-    if not path.is_file():
+    if not regular:
         raise InputError("model", f"{spec!r} is not a file")
     try:
         if path.stat().st_size > _model._MAX_BYTES:
@@ -307,7 +319,7 @@ def load_model(spec: str | os.PathLike[str]) -> AgentModel:
         return _load_file(path, spec)
     if spec in _BUILTINS:
         return builtin_model(spec)
-    if spec and path.exists():
+    if spec and _exists(path):
         raise InputError("model", f"unsupported file type {path.suffix or '(none)'!r} for "
                          f"{spec!r} (expected {', '.join(MODEL_FILE_SUFFIXES)})")
     return builtin_model(spec)
