@@ -98,3 +98,17 @@ def test_a_claims_result_prints_as_a_paragraph_not_as_a_dataclass():
                          "--claims", "nec.closed_lhp,cond.stabilizable", "--explain",
                          "nec.closed_lhp", "-q")
     assert run.explain("nec.closed_lhp") in printed
+
+
+def test_the_run_names_the_hypotheses_that_fail(tmp_path):
+    model = tmp_path / "b0.toml"
+    model.write_text('name = "b0"\nA = [[0, 1], [0, 0]]\nB = [[0], [0]]\nE = [[0], [0]]\n'
+                     'C = [[1, 0]]\n')
+    code, printed = _cli("run", "--model", str(model), "--graph", "ring:3", "--rho", "4",
+                         "--claims", "cond.*")
+    assert code == 0       # the contract: not_applicable is not a failure of the run
+    assert ("hypotheses that fail for this input: cond.stabilizable, "
+            "cond.min_phase_left_invertible;") in printed
+    # negative control: the paper's model fails none, and the line is absent
+    code, printed = _cli("run", "--graph", "paper-N3", "--rho", "4", "--claims", "cond.*")
+    assert code == 0 and "hypotheses that fail" not in printed
