@@ -57,12 +57,13 @@ def test_verbose_table_is_not_garbled():
 
 def test_not_applicable_claims_are_not_counted_as_unproved():
     run = verify.run(graphs=["nospan:5:1"], claims="cond.*,thm1.sync,thm1.hurwitz_T2", rho=[4])
-    line = str(run).strip().splitlines()[-1]
+    line = next(x for x in str(run).splitlines() if x.startswith("proofs:"))
     assert "2 not applicable (a hypothesis fails: nothing to prove)" in line
     assert "; 0 numerical" in line
     # negative control: on a graph with a spanning tree nothing is set aside
     run = verify.run(graphs=["paper-N3"], claims="cond.*,thm1.sync", rho=[4])
-    assert "not applicable" not in str(run).strip().splitlines()[-1]
+    line = next(x for x in str(run).splitlines() if x.startswith("proofs:"))
+    assert "not applicable" not in line
 
 
 def test_the_terminal_names_the_papers_labels(capsys):
