@@ -7,7 +7,6 @@ leanblueprint: a claim holds only when every case holds and everything it uses h
 """
 
 import fnmatch
-import os
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -352,36 +351,15 @@ def is_internal_error(result):
     return bool(result.details.get("internal_error"))
 
 
-#: At most this many distinct warnings are kept in a result's ``details["warnings"]``.
-WARNINGS_KEPT = 20
-
-
-class _WarningLog:
-    """The warnings a check raised (numpy's overflows, scipy's ill-conditioning notes), each
-    distinct one counted once: recorded with the result, never printed among the table's
-    lines. Every answer is post-checked, so a warning is context, not evidence."""
-
-    def __init__(self):
-        self.counts = {}
-
-    def __call__(self, message, category, filename, lineno, file=None, line=None):
-        key = (category.__name__, " ".join(str(message).split()),
-               f"{os.path.basename(filename)}:{lineno}")
-        if key in self.counts or len(self.counts) < WARNINGS_KEPT:
-            self.counts[key] = self.counts.get(key, 0) + 1
-
-    def records(self):
-        return [{"category": c, "message": m, "where": w, "count": n}
-                for (c, m, w), n in self.counts.items()]
-
-
 def _checked(claim_, workspace):
     """Run one check; no exception escapes. A VerifyError is a limit of the numerics
     (inconclusive); anything else is a failure of the toolkit (internal error). The warnings
-    it raises are recorded in ``details["warnings"]`` (:class:`_WarningLog`)."""
+    it raises are recorded in ``details["warnings"]`` (:class:`WarningLog`)."""
     import warnings
 
-    log = _WarningLog()
+    from verify.claims.warning_log import WarningLog
+
+    log = WarningLog()
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = log
