@@ -15,7 +15,7 @@ from verify import claims
 from verify.numerics import conditions, exact_spectrum, riccati
 from verify.systems import protocols
 from verify.claims import Case, Rigor, Verdict
-from verify.core.errors import SolverError, VerifyError
+from verify.core.errors import InputError, SolverError, VerifyError
 from verify.systems.graph import Graph
 from verify.systems.graph_families import builtin_graph
 from verify.numerics.lyapunov import hurwitz_certificate
@@ -324,7 +324,17 @@ def _per_graph_witness(small):
 
 
 def _epsilon_case(model, P, graph, eps, tol, expect_unstable, shift=0.0):
-    g = scaled_graph(graph, eps)
+    try:
+        g = scaled_graph(graph, eps)
+    except InputError as exc:  # eps times a weight leaves the range float64 carries
+        return Case(f"{graph.name}*{eps:g}", CLOSED_LHP_RHO, None, None, None,
+                    Verdict.INCONCLUSIVE if expect_unstable else Verdict.NOT_APPLICABLE,
+                    extra={"epsilon": eps, "base_graph": graph.name, "status": "not tried",
+                           "unstable_count": None,
+                           "role": "small epsilon (must be unstable)" if expect_unstable
+                           else "large epsilon (information)",
+                           "reason": f"{graph.name}, eps = {eps:g}: not tried, the scaled "
+                                     f"weights leave the range of graph weights ({exc.expected})"})
     A_red = protocols.protocol1(model.with_full_state(), g, CLOSED_LHP_RHO, P).sync_error.A
     used = shift if expect_unstable else 0.0
     cert = hurwitz_certificate(A_red - used * np.eye(A_red.shape[0]), tol)
@@ -397,8 +407,11 @@ def nec_closed_lhp(ws):
               for g in graphs for e in SMALL_EPSILONS] if shift is not None else [])
     large = [_epsilon_case(model, P, g, e, ws.tol, False) for g in graphs for e in LARGE_EPSILONS]
     witnessed = _exact_or_float_witness(graphs, exact, small)
+    certified = [c for c in small if c.extra["status"] == "unstable"]
     counts = {f"{c.extra['base_graph']}*{c.extra['epsilon']:g}": c.extra["unstable_count"]
-              for c in small}
+              for c in certified}
+    not_certified = sorted({c.extra["epsilon"] for c in small} -
+                           {c.extra["epsilon"] for c in certified}, reverse=True)
     stable_large = [c.graph for c in large if c.extra["status"] == "hurwitz"]
     rightmost = float(np.max(np.linalg.eigvals(model.A).real))
     tail = (f"for {', '.join(stable_large)} the same loop is certified Hurwitz, so the failure "
@@ -406,12 +419,15 @@ def nec_closed_lhp(ws):
             f"no large eps tried ({_numbers(LARGE_EPSILONS)}) gives a certified Hurwitz loop "
             "(information only)")
     shown = ", ".join(f"{k}: {v}" for k, v in counts.items())
-    floats = (f"in floating point, Protocol 1's loop on each graph scaled by eps is certified "
-              f"unstable for eps = {_numbers(SMALL_EPSILONS)} (an eigenvalue with Re > "
-              f"{shift:.3g}: inertia of A_red - {shift:.3g} I; eigenvalues to its right: "
-              f"{shown})"
-              if shift is not None else "no float certificate (float64 does not see the "
-                                        "eigenvalue)")
+    missed = (f"; at eps = {_numbers(not_certified)} not certified on every graph (see "
+              "details.epsilon_cases)" if not_certified else "")
+    floats = (f"in floating point, Protocol 1's loop scaled by eps is certified unstable at "
+              f"{', '.join(counts)} (an eigenvalue with Re > {shift:.3g}: inertia of A_red - "
+              f"{shift:.3g} I; eigenvalues to its right: {shown}){missed}"
+              if shift is not None and certified else
+              f"in floating point, no scaled loop is certified unstable (eps = "
+              f"{_numbers(SMALL_EPSILONS)}; see details.epsilon_cases)" if shift is not None
+              else "no float certificate (float64 does not see the eigenvalue)")
     proof = "; ".join(e["text"] for e in exact.values() if e)
     reason = (f"general argument by continuity of eigenvalues (any protocol of the form "
               f"(protoco1)): with {model.name} (computed rightmost real part {rightmost:.6g}) "

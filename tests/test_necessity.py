@@ -115,6 +115,42 @@ def test_own_unstable_model_with_axis_modes_is_certified_by_a_shift():
     assert all(c["status"] == "unstable" and c["certificate_shift"] == shift for c in small)
 
 
+def test_closed_lhp_reason_lists_only_the_certified_epsilons(monkeypatch):
+    # a certificate that cannot decide eps = 0.1 (as a user's weights once made it): the
+    # reason names only the eps certified unstable, and says which were not
+    real = necl._epsilon_case
+
+    def undecided_at_a_tenth(model, P, graph, eps, tol, expect_unstable, shift=0.0):
+        case = real(model, P, graph, eps, tol, expect_unstable, shift)
+        if expect_unstable and eps == 0.1:
+            case.extra.update(status="undecided", unstable_count=None)
+            case.verdict = Verdict.INCONCLUSIVE
+        return case
+
+    monkeypatch.setattr(necl, "_epsilon_case", undecided_at_a_tenth)
+    result = run("nec.closed_lhp", workspace(builtin_model("oscillator"), [
+        builtin_graph("ring:4")]))
+    assert result.verdict is Verdict.HOLDS, result.reason
+    assert "ring:4*0.1" not in result.reason.split("certified Hurwitz")[0].split(
+        "not certified")[0]
+    assert "certified unstable at ring:4*0.01, ring:4*0.001, ring:4*0.0001" in result.reason
+    assert "at eps = 0.1 not certified on every graph" in result.reason
+    assert "None" not in result.reason
+
+
+def test_closed_lhp_skips_a_scaling_that_leaves_the_weight_range():
+    # a weight of 1e15 is within the input range; eps = 10, 100 would leave it: those
+    # scalings are not tried (information only), and no input error leaks into the claim
+    from verify.systems.graph import Graph
+
+    g = Graph.from_edges(3, [(2, 1, 1e15), (3, 2, 1.0)], name="wide")
+    result = run("nec.closed_lhp", workspace(builtin_model("paper"), [g]))
+    assert result.verdict is Verdict.HOLDS, result.reason
+    assert "expected a weight" not in result.reason
+    large = result.details["large_epsilon_information"]
+    assert len(large) == 2 and all("not tried" in str(c) for c in large)
+
+
 def test_closed_lhp_one_certified_epsilon_witnesses_the_graph():
     """A user's graph (weights 1, 2.5, 0.5, 1, 3) puts an eigenvalue of the scaled loop
     exactly at the certificate's shift for eps = 0.1, so that eps cannot be decided; the
