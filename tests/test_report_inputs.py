@@ -151,3 +151,18 @@ def test_a_weighted_graph_shows_its_weights(tmp_path):
     assert by["w"].data["weights_drawn"] and "weight a_ij" in by["w"].caption
     # negative control: unit weights are not written
     assert not by["p"].data["weights_drawn"] and "weight" not in by["p"].caption
+
+
+def test_the_design_section_says_why_a_cell_is_empty():
+    row = {"graph": "g", "protocol": "partial", "output": "x-bar", "gamma": 0.1,
+           "status": "ok", "rho_true": 4486.4, "rho_corrected": 1.63e6,
+           "h2_at_rho_corrected": None, "reason": "rho = 4486.41: H2 < G",
+           "notes": ["rho = 1.63e+06 is beyond the evaluation limit 1e+06 of Protocol 2: "
+                     "not evaluated"]}
+    content = report_doc.ReportContent(_doc([_claim("cond.stabilizable")]), [],
+                                       design=[row], design_note="how")
+    md = report_doc.markdown(content)
+    assert "- **g partial x-bar, G = 0.1**: rho = 4486.41: H2 < G" in md
+    assert "  - rho = 1.63e+06 is beyond the evaluation limit" in md
+    page = report_html.html_page(content)
+    assert "<summary>notes</summary>" in page and "beyond the evaluation limit" in page

@@ -356,6 +356,13 @@ MC_COLUMNS = (("graph", "graph"), ("protocol", "protocol"), ("rho", "rho"),
               ("h2_squared", "H2^2 (Gramian)"), ("z", "z = (est - H2^2)/SE"),
               ("replicas", "replicas"), ("verdict", "verdict"))
 
+def design_notes(rows):
+    """[(row label, reason, notes)] of the design table: what each row's '-' and status mean
+    (the notes ``verify design`` prints under its table)."""
+    return [(f"{d.get('graph')} {d.get('protocol')} {d.get('output')}, G = {d.get('gamma')}",
+             str(d.get("reason") or ""), [str(n) for n in d.get("notes") or []]) for d in rows]
+
+
 DESIGN_COLUMNS = (("graph", "graph"), ("protocol", "protocol"), ("output", "output"),
                   ("gamma", "target G"), ("rho_true", "smallest rho (true H2 < G)"),
                   ("delta", "delta"), ("rho_paper", "rho from the paper's bound"),
@@ -463,6 +470,9 @@ def markdown(content, figure_prefix="figures"):
                 _md_table([h for _, h in DESIGN_COLUMNS],
                           [[_cell(d.get(k)) for k, _ in DESIGN_COLUMNS]
                            for d in content.design]), ""]
+        for label, reason, notes in design_notes(content.design):
+            out += [f"- **{label}**: {reason}"] + [f"  - {n}" for n in notes]
+        out += [""]
     out += ["## Provenance", "", _md_table(("what", "value"), provenance_rows(doc)), ""]
     return "\n".join(out)
 

@@ -8,7 +8,7 @@ import html
 from pathlib import Path
 
 from verify.report.report_doc import (_REASON_CUT, CORRECTED_INTRO, DESIGN_COLUMNS, MC_COLUMNS,
-                                      SECTIONS, VERDICT_HEADER, _cell, _corrected,
+                                      SECTIONS, VERDICT_HEADER, _cell, _corrected, design_notes,
                                       _finding_verdict, _witness_pairs, constant_table,
                                       corrected_theorems, finding_text, findings, fmt_margin,
                                       fmt_outward, incomplete_warning, inputs_summary,
@@ -174,7 +174,7 @@ def html_page(content, inline_figures=True):
     if content.design:
         parts += ['<h2 id="design">Design: the rho a target H2 norm needs</h2>',
                   f"<p>{_e(content.design_note)}</p>",
-                  design_table_html(content.design)]
+                  design_table_html(content.design), design_notes_html(content.design)]
     parts += ['<h2 id="provenance">Provenance</h2>',
               _html_table(("what", "value"), provenance_rows(doc)), "</body></html>"]
     return "\n".join(parts) + "\n"
@@ -212,6 +212,15 @@ def design_table_html(rows):
     return _html_table([h for _, h in DESIGN_COLUMNS],
                        [[_cell(d.get(k)).replace("**", "") for k, _ in DESIGN_COLUMNS]
                         for d in rows])
+
+
+def design_notes_html(rows):
+    """Each design row's reason, with its notes folded: what its '-' and status mean."""
+    items = "".join(
+        f"<li><b>{_e(label)}</b>: {_e(reason)}<details><summary>notes</summary><ul>"
+        + "".join(f"<li>{_e(n)}</li>" for n in notes) + "</ul></details></li>"
+        for label, reason, notes in design_notes(rows))
+    return f"<ul>{items}</ul>"
 
 
 def _claim_html(c, figs, inline):
