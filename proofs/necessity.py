@@ -148,6 +148,11 @@ def witness_info(source, models, graphs, why, graph_note="", model_kind=None,
             "witness_graphs": graph_names, "witness_why": why, "witness_text": text}
 
 
+def numbers_text(values):
+    """Numbers as a reason lists them: ``1, 10, 1000`` (not a Python list's repr)."""
+    return ", ".join(f"{v:g}" for v in values)
+
+
 def _result(claim_id, cases, rigor, reason, basis, ws, method, coverage, details=None,
             tolerance=None, witness=None, scope=None):
     verdict = claims.combine([c.verdict for c in cases]) if cases else Verdict.INCONCLUSIVE

@@ -12,7 +12,7 @@ from proofs.necessity import (BUILT_IN, C_MINPHASE, C_NONMINPHASE, DI_A, DI_B, E
                               OWN, AgentModel, DELTA_GRID, GENERAL,
                               H2_RHOS, LITERATURE, MINPHASE_RHOS, PLATEAU_RATIO,
                               _first_tree_graph, _q_admissibility,
-                              _result, witness_info)
+                              _result, numbers_text, witness_info)
 from verify.certify import certify_lower
 from verify import claims
 from verify.numerics import conditions, norms, riccati, riccati_mp
@@ -105,12 +105,12 @@ def nec_imE_in_imB(ws):
     if proved:
         reason = (f"general argument (any protocol of the form (protoco1), every rho): "
                   f"{lower['reason']}; cross-check, the paper's Protocol 1 on {graph.name}: "
-                  f"H2 = {_fmt_list(h2w)} at rho = {list(H2_RHOS)}, each above the bound"
+                  f"H2 = {_fmt_list(h2w)} at rho = {numbers_text(H2_RHOS)}, each above the bound"
                   + ("" if consistent else " (NOT: the float values contradict the bound)"))
     else:
         reason = (f"witnessed for the paper's Protocol 1 only; the general claim rests on "
                   f"[saberi-lin-stoorvogel]: with E outside im B, ||T_w x-bar||_H2 = "
-                  f"{_fmt_list(h2w)} at rho = {list(H2_RHOS)} (last ratio {rw:.3g} > "
+                  f"{_fmt_list(h2w)} at rho = {numbers_text(H2_RHOS)} (last ratio {rw:.3g} > "
                   f"{PLATEAU_RATIO}: it plateaus), while the control with E inside im B decays "
                   f"({_fmt_list(h2c)}, last ratio {rc:.3g})") if ok else ""
     witness = witness_info(source, [model], [graph], why, graph_note)

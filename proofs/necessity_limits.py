@@ -10,7 +10,7 @@ from proofs.necessity import (BUILT_IN, OWN, AgentModel, CLOSED_LHP_RHO, EXACT_M
                               IDENTITY_MAX_NODES, IDENTITY_RHOS, LARGE_EPSILONS,
                               NOSPAN_GRAPHS, SMALL_EPSILONS, TWO_COMPONENTS, UNSTABLE_SHIFT,
                               _constants, _first_tree_graph, _lam_text, _names, _residual_tol,
-                              _result, witness_info)
+                              _result, numbers_text, witness_info)
 from verify import claims
 from verify.numerics import conditions, exact_spectrum, riccati
 from verify.systems import protocols
@@ -354,10 +354,6 @@ def _epsilon_case(model, P, graph, eps, tol, expect_unstable, shift=0.0):
         "reason": f"{graph.name}, eps = {eps:g}, certificate of {what}: {cert.reason}"})
 
 
-def _numbers(values):
-    return ", ".join(f"{v:g}" for v in values)
-
-
 def _closed_lhp_agent(ws):
     """(model, P, gain name, source, why, notes) of nec.closed_lhp: the selection's model
     itself when it has an eigenvalue in the open right half plane (with its P of (arespecial),
@@ -416,17 +412,17 @@ def nec_closed_lhp(ws):
     rightmost = float(np.max(np.linalg.eigvals(model.A).real))
     tail = (f"for {', '.join(stable_large)} the same loop is certified Hurwitz, so the failure "
             "is for some graphs, as the necessity needs" if stable_large else
-            f"no large eps tried ({_numbers(LARGE_EPSILONS)}) gives a certified Hurwitz loop "
+            f"no large eps tried ({numbers_text(LARGE_EPSILONS)}) gives a certified Hurwitz loop "
             "(information only)")
     shown = ", ".join(f"{k}: {v}" for k, v in counts.items())
-    missed = (f"; at eps = {_numbers(not_certified)} not certified on every graph (see "
+    missed = (f"; at eps = {numbers_text(not_certified)} not certified on every graph (see "
               "details.epsilon_cases)" if not_certified else "")
     floats = (f"in floating point, Protocol 1's loop scaled by eps is certified unstable at "
               f"{', '.join(counts)} (an eigenvalue with Re > {shift:.3g}: inertia of A_red - "
               f"{shift:.3g} I; eigenvalues to its right: {shown}){missed}"
               if shift is not None and certified else
               f"in floating point, no scaled loop is certified unstable (eps = "
-              f"{_numbers(SMALL_EPSILONS)}; see details.epsilon_cases)" if shift is not None
+              f"{numbers_text(SMALL_EPSILONS)}; see details.epsilon_cases)" if shift is not None
               else "no float certificate (float64 does not see the eigenvalue)")
     proof = "; ".join(e["text"] for e in exact.values() if e)
     reason = (f"general argument by continuity of eigenvalues (any protocol of the form "

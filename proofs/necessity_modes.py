@@ -9,7 +9,8 @@ import numpy as np
 from proofs.necessity import (BUILT_IN, GENERAL, IDENTITY_MAX_NODES, IDENTITY_RHOS, OWN,
                               PAPER_DELTA, WITNESS_DELTAS, WITNESS_EIGENVALUES, _classify,
                               _constants, _gains, _lam_json, _lam_text, _mode_json, _mode_text,
-                              _q_admissibility, _residual_tol, _result, _vec_json, own_modes,
+                              _q_admissibility, _residual_tol, _result, _vec_json, numbers_text,
+                              own_modes,
                               tree_graphs, unobservable_witness, uncontrollable_witness,
                               witness_info)
 from verify import claims
@@ -123,7 +124,8 @@ def nec_stabilizable(ws):
         "e^{lambda t} q'(x_i(0) - x_j(0)) for an uncontrollable mode lambda with Re >= 0; "
         f"witnessed {'exactly' if exact else 'to rounding'}: the rows e_k' (x) q' of the "
         "sync-error loops of Protocols 1 and 2 are left eigenvectors with eigenvalue lambda "
-        f"in [{', '.join(modes)}] for rho in {list(IDENTITY_RHOS)} and every gain tried",
+        f"in [{', '.join(modes)}] for rho = "
+        f"{numbers_text(IDENTITY_RHOS)} and every gain tried",
         GENERAL, ws,
         ("the selection's model's own uncontrollable mode" if source == OWN else
          "the selection's model with an appended uncontrollable mode") +
@@ -276,7 +278,7 @@ def nec_detectable(ws):
         f"lambda with Re >= 0 is invisible to zeta; witnessed "
         f"{'exactly' if exact else 'to rounding'}: (e_k (x) v, 0, 0) is a right eigenvector "
         f"of Protocol 2's sync-error loop with eigenvalue lambda in [{', '.join(modes)}] for "
-        f"rho in {list(IDENTITY_RHOS)}, every P, Q and delta tried (Q_rho of (arespecial3) "
+        f"rho = {numbers_text(IDENTITY_RHOS)}, every P, Q and delta tried (Q_rho of (arespecial3) "
         "itself does not exist for such a model)", GENERAL, ws,
         ("the selection's model's own unobservable mode" if source == OWN else
          "the selection's model with an appended unobservable, controllable mode") +

@@ -297,7 +297,7 @@ def _prove_v0(ws, rho, delta, case):
     ref="proof of Theorem 2: V0 = e-bar' (I kron Q_rho^-1) e-bar, from (arespecial3)",
     statement="V0' <= -rho^2 |e-bar|^2 + ||L-bar||^2 ||Pi||^2 |w|^2 along (newsystem3): by "
               "(1) Q^-1 A + A'Q^-1 - 2 delta^-2 C'C = -rho^2 I - Q^-1 EE'Q^-1 - delta^-2 C'C "
-              "(arespecial3 times Q^-1 on both sides), (2) Young's inequality for the cross "
+              "((arespecial3) times Q^-1 on both sides), (2) Young's inequality for the cross "
               "term, (3) ||L-bar Pi|| <= ||L-bar|| ||Pi||.",
     uses=("are.Q",) + CONDITION_IDS)
 def thm2_V0(ws):

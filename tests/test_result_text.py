@@ -113,3 +113,15 @@ def test_the_run_names_the_hypotheses_that_fail(tmp_path):
     # negative control: the paper's model fails none, and the line is absent
     code, printed = _cli("run", "--graph", "paper-N3", "--rho", "4", "--claims", "cond.*")
     assert code == 0 and "hypotheses that fail" not in printed
+
+
+def test_list_and_error_lines_name_the_papers_labels(capsys):
+    from verify.claims.paper_names import LABELS
+
+    code, printed = _cli("list")
+    assert code == 0 and "Theorem 1, part 1(a)" in printed
+    assert not [k for k in LABELS if f"({k})" in printed]
+    code, _ = _cli("export", "--graph", "ring:3", "--protocol", "partial", "--delta", "5",
+                   "--rho", "4", "--out", "unused.json")
+    err = capsys.readouterr().err
+    assert code == 2 and "the Riccati equation of Q_rho" in err and "arespecial" not in err

@@ -25,6 +25,7 @@ import proofs  # noqa: F401 -- the paper's claims register with verify.claims
 from verify.core.version import __version__
 from verify import claims, report
 from verify.core.errors import InputError, VerifyError
+from verify.claims.paper_names import readable
 from verify.report import one_line
 
 
@@ -222,8 +223,8 @@ def _check_explain(patterns, selected):
 def cmd_list(args, out):
     for c in claims.select(None):
         uses = ", ".join(c.uses) if c.uses else "-"
-        out.write(f"{c.id}\n    ref:       {c.ref}\n    statement: {c.statement}\n"
-                  f"    uses:      {uses}\n")
+        out.write(f"{c.id}\n    ref:       {report.shown(c.ref)}\n    statement: "
+                  f"{report.shown(c.statement)}\n    uses:      {uses}\n")
     return 0
 
 
@@ -495,10 +496,10 @@ def main(argv=None, out=None):
         sys.stderr.write("interrupted\n")
         return EXIT_INTERRUPTED
     except InputError as exc:
-        sys.stderr.write(f"error: {one_line(_as_flag(exc, command))}\n")
+        sys.stderr.write(f"error: {readable(one_line(_as_flag(exc, command)))}\n")
         return 2
     except VerifyError as exc:
-        sys.stderr.write(f"error: {one_line(exc)}\n")
+        sys.stderr.write(f"error: {readable(one_line(exc))}\n")
         return 2
     except BrokenPipeError:
         return 0

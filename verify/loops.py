@@ -88,6 +88,7 @@ def _workspace(model, graph):
 
 def _admissible(ws, rho, delta):
     """InputError unless (arespecial3) has its positive definite Q_rho at this delta."""
+    from verify.claims.paper_names import readable
     from verify.core.errors import NotApplicableError, SolverError
 
     try:
@@ -95,13 +96,14 @@ def _admissible(ws, rho, delta):
     except SolverError as exc:
         raise InputError("delta", f"delta_max({rho:g}) could not be decided: {exc}") from None
     if delta > dmax:
-        raise InputError("delta", f"{delta:g} > delta_max({rho:g}) = {dmax:.6g}: (arespecial3) "
-                                  "has no positive definite Q_rho there; use a smaller delta "
-                                  "or 'auto'")
+        raise InputError("delta", f"{delta:g} > delta_max({rho:g}) = {dmax:.6g}: the Riccati "
+                                  "equation of Q_rho has no positive definite solution there; "
+                                  "use a smaller delta or 'auto'")
     try:
         ws.Q(rho, delta)
     except (NotApplicableError, SolverError) as exc:
-        raise InputError("delta", f"no Q_rho at delta = {delta:g}, rho = {rho:g}: {exc}") \
+        raise InputError("delta", f"no Q_rho at delta = {delta:g}, rho = {rho:g}: "
+                         f"{readable(str(exc))}") \
             from None
 
 
