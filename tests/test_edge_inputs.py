@@ -7,6 +7,7 @@ import os
 
 import control
 import numpy as np
+import networkx as nx
 import pytest
 
 import verify
@@ -357,3 +358,18 @@ def test_family_edge_directions_are_as_the_readme_says():
     assert _edges("path:4") == [(2, 1), (3, 2), (4, 3)]
     assert _edges("ring:4") == [(1, 4), (2, 1), (3, 2), (4, 3)]
     assert _edges("star:4") == [(2, 1), (3, 1), (4, 1)]
+
+
+def test_the_api_names_its_parameters_for_protocols_networkx_and_unknown_keywords():
+    G = nx.DiGraph()
+    G.add_edge(1, 2, weight=-1)
+    with pytest.raises(InputError) as exc:
+        verify.compute_norms(protocols=["x"])
+    assert exc.value.field == "protocols"
+    with pytest.raises(InputError) as exc:
+        verify.run(graphs=[G])
+    assert exc.value.field == "graphs" and str(exc.value).startswith("graphs: networkx edge")
+    with pytest.raises(TypeError, match="did you mean 'graphs'"):
+        verify.run(graph=["ring:3"])
+    with pytest.raises(InputError, match="a dict of matrices, a tuple"):
+        verify.load_model(42)

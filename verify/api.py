@@ -119,7 +119,7 @@ def compute_norms(sel=None, *, protocols=("full", "partial"), what=None, quiet=T
         what = parse_what(what)
     for p in protocols:
         if p not in ("full", "partial"):
-            raise InputError("protocol", f"expected 'full' or 'partial', got {p!r}")
+            raise InputError("protocols", f"expected 'full' or 'partial', got {p!r}")
     ws = Workspace(sel)
     jobs = [(p, g, spec) for p in protocols for g in sel.graphs
             for spec in (sel.cases if p == "partial" else sel.rho_cases())]

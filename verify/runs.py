@@ -212,12 +212,26 @@ def _graph_of_list(spec):
     try:
         return load_graph(spec)
     except InputError as exc:
-        if exc.field != "graph":
-            raise
-        raise InputError("graphs", exc.expected) from None
+        if exc.field == "graph":
+            raise InputError("graphs", exc.expected) from None
+        if str(exc.field).startswith("networkx"):  # "networkx edge (1, 2)": where, in graphs
+            raise InputError("graphs", f"{exc.field}: {exc.expected}") from None
+        raise
+
+
+#: The keywords of :func:`selection`, which run, compute_norms and design_for_target take.
+SELECTION_KEYWORDS = ("model", "graphs", "rho", "delta", "claims", "seed")
 
 
 def _as_selection(sel, kwargs):
+    unknown = [k for k in kwargs if k not in SELECTION_KEYWORDS]
+    if unknown:
+        import difflib
+
+        near = difflib.get_close_matches(unknown[0], SELECTION_KEYWORDS, n=1)
+        raise TypeError(f"unexpected keyword argument {unknown[0]!r}"
+                        + (f" (did you mean {near[0]!r}?)" if near else "")
+                        + f"; the selection's keywords are {', '.join(SELECTION_KEYWORDS)}")
     if sel is None:
         return selection(**kwargs)
     if not isinstance(sel, Selection):

@@ -313,7 +313,9 @@ def load_model(spec: str | os.PathLike[str]) -> AgentModel:
     if isinstance(spec, os.PathLike):
         spec = os.fspath(spec)
     if not isinstance(spec, str):
-        raise InputError("model", f"expected a built-in name or a file path, got {_show(spec)}")
+        raise InputError("model", "expected a built-in name or a file path (from Python also "
+                         "a dict of matrices, a tuple (A, B, C, E) or a control.StateSpace), "
+                         f"got {_show(spec)}")
     path = Path(spec)
     if path.suffix.lower() in MODEL_FILE_SUFFIXES:
         return _load_file(path, spec)
