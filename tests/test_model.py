@@ -25,6 +25,7 @@ from verify.core.errors import InputError
 from verify.systems.model import (BUILTIN_MODEL_NAMES, MODEL_FILE_SUFFIXES, AgentModel,
                                   builtin_model)
 from verify.systems.model_io import load_model
+import verify
 from verify.systems.model_range import ENTRY_MAX, ENTRY_MIN
 
 DATA = Path(__file__).parent / "data" / "models"
@@ -751,3 +752,10 @@ def test_is_builtin_compares_the_matrices_not_the_name():
     A[0, 2] = 1e-12
     assert not is_builtin(AgentModel("paper", A, paper.B, paper.C, paper.E), "paper")
     assert not is_builtin(builtin_model("double-integrator"), "paper")  # other shapes
+
+
+def test_a_feedthrough_is_refused_with_a_plain_number():
+    with pytest.raises(InputError) as exc:
+        verify.load_model(control.ss([[0]], [[1]], [[1]], [[2]]))
+    assert exc.value.field == "model.D" and str(exc.value).endswith("max |D_ij| = 2")
+    assert "np.float64" not in str(exc.value)

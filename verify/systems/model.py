@@ -491,7 +491,7 @@ class AgentModel:
         D = np.asarray(sys.D, dtype=np.float64)
         if D.size and not np.all(D == 0):
             raise InputError("model.D", "expected a zero feedthrough (y = C x), got "
-                             f"max |D_ij| = {np.max(np.abs(D))!r}")
+                             f"max |D_ij| = {float(np.max(np.abs(D))):g}")
         name = name if name is not None else (getattr(sys, "name", None) or "custom")
         B_all = np.asarray(sys.B)
         B, E = (B_all, B_all) if m is None else (B_all[:, :int(m)], B_all[:, int(m):])
