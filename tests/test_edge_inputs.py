@@ -232,6 +232,23 @@ def test_sigint_during_a_real_run_is_one_line_and_exit_130(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
+@pytest.mark.parametrize("finish, quiet", [("entry()", True), ("sys.exit(c.main())", False)])
+def test_a_ctrl_c_after_the_command_finished_changes_nothing(finish, quiet):
+    # the console script (entry) ignores a Ctrl-C once main has returned; the negative
+    # control, main alone, lets the late interrupt print a traceback at exit
+    import subprocess
+    import sys
+
+    code = ("import atexit, os, signal, sys\nimport verify.cli as c\nc.main = lambda: 0\n"
+            "atexit.register(lambda: os.kill(os.getpid(), signal.SIGINT))\n"
+            + ("c." if finish.startswith("entry") else "") + finish + "\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0
+    assert ("KeyboardInterrupt" not in done.stderr) is quiet, done.stderr
+
+
 # ----------------------------------------------------------------------------- duplicate rho
 
 

@@ -469,6 +469,17 @@ def _refuse_overwriting_inputs(args):
 EXIT_INTERRUPTED = 130
 
 
+def entry():
+    """The ``verify`` console script: :func:`main`'s exit code. Once the command has finished
+    (its output complete and renamed into place) a Ctrl-C is ignored, so that it cannot turn a
+    finished run into exit 130 while the interpreter shuts down."""
+    import signal
+
+    code = main()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
+
+
 def main(argv=None, out=None):
     """Run the command line; returns the exit code (never raises, but for SystemExit).
 
