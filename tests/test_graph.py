@@ -646,3 +646,28 @@ def test_weights_at_the_range_limits_are_accepted():
 
     g = Graph.from_edges(3, [(2, 1, WEIGHT_MAX), (3, 2, WEIGHT_MIN)])
     assert g.weights.max() == WEIGHT_MAX and g.weights.data.min() == WEIGHT_MIN
+
+
+def test_a_networkx_graphs_node_labels_survive_the_results_document():
+    G = nx.DiGraph([("a", "b"), ("b", "c")])
+    g = Graph.from_networkx(G)
+    d = g.to_dict()
+    assert d["labels"] == ["a", "b", "c"]
+    back = Graph.from_dict(d)
+    assert back.labels == ("a", "b", "c") and back.key == g.key
+    # negative controls: labels of the wrong count, or repeated, are refused
+    for bad in (["a", "b"], ["a", "a", "b"], "abc"):
+        with pytest.raises(InputError) as exc:
+            Graph.from_dict({**d, "labels": bad})
+        assert exc.value.field == "labels"
+    # a graph without labels writes none
+    assert "labels" not in Graph.from_edges(3, [(2, 1)]).to_dict()
+
+
+def test_the_inputs_section_says_which_node_each_agent_is():
+    from verify.report import report_inputs
+
+    line = report_inputs._graph_line({"name": "nx", "N": 3, "edges": [[2, 1, 1]],
+                                      "labels": ["a", "b", "c"]})
+    assert "the agents are the graph's nodes 1 = a, 2 = b, 3 = c" in line
+    assert "nodes" not in report_inputs._graph_line({"name": "p", "N": 3, "edges": []})

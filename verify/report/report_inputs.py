@@ -15,6 +15,8 @@ __all__ = ["graph_figures", "inputs_markdown", "inputs_html", "DRAW_MAX_N", "EDG
 DRAW_MAX_N = 50
 #: Weights other than 1 are written on the edges up to this many nodes.
 WEIGHTS_MAX_N = 20
+#: At most this many node labels (a networkx graph's) are listed beside agent numbers.
+LABELS_SHOWN = 50
 EDGES_SHOWN = 400
 SECTION = "inputs"
 
@@ -43,8 +45,14 @@ def _edges(graph):
 
 
 def _graph_line(g):
+    labels = g.get("labels")
+    named = ""
+    if labels:
+        shown = ", ".join(f"{k} = {x}" for k, x in enumerate(labels[:LABELS_SHOWN], 1))
+        more = f", ... ({len(labels) - LABELS_SHOWN} more)" if len(labels) > LABELS_SHOWN else ""
+        named = f"; the agents are the graph's nodes {shown}{more}"
     return (f"graph {g.get('name')}: N = {g.get('N')}, {len(g.get('edges', []))} edge(s) "
-            "(i <- j: agent i hears agent j; a weight other than 1 in parentheses)")
+            f"(i <- j: agent i hears agent j; a weight other than 1 in parentheses{named})")
 
 
 def inputs_markdown(doc, figures=(), figure_prefix="figures"):

@@ -48,7 +48,7 @@ from verify.systems.graph_validation import (
 
 __all__ = ["MAX_NODES", "Graph"]
 
-_DICT_KEYS = ("name", "N", "edges", "adjacency")
+_DICT_KEYS = ("name", "N", "edges", "adjacency", "labels")
 
 
 # ----------------------------------------------------------------------------- messages
@@ -180,7 +180,9 @@ class Graph:
         data : Mapping
             Keys ``N`` and ``edges`` (a list of ``[i, j]`` or ``[i, j, weight]``), or
             ``adjacency`` (nested rows, row i holding a_ij; ``N`` may accompany it and must
-            then match), and optionally ``name``. Other keys are refused.
+            then match), and optionally ``name`` and ``labels`` (N distinct names of the
+            agents 1..N, as :meth:`to_dict` writes a networkx graph's nodes). Other keys are
+            refused.
         name : str, optional
             Name used when ``data`` has no ``name`` (default ``"custom"``).
 
@@ -200,7 +202,19 @@ class Graph:
         unknown = [key for key in data if key not in _DICT_KEYS]
         if unknown:
             raise InputError("graph", f"expected only the keys name, N, edges, adjacency, "
-                             f"got unknown key {_show(unknown[0])}")
+                             f"labels, got unknown key {_show(unknown[0])}")
+        graph = cls._from_dict(data, name)
+        if "labels" not in data:
+            return graph
+        labels = data["labels"]
+        if (not isinstance(labels, (list, tuple)) or len(labels) != graph.N
+                or len({str(x) for x in labels}) != graph.N):
+            raise InputError("labels", f"expected {graph.N} distinct names of the agents 1.."
+                             f"{graph.N}, got {_show(labels)}")
+        return cls(graph.name, graph.weights, labels=tuple(str(x) for x in labels))
+
+    @classmethod
+    def _from_dict(cls, data, name):
         name = data.get("name", "custom" if name is None else name)
         if "adjacency" in data:
             if "edges" in data:
@@ -521,8 +535,11 @@ class Graph:
         def plain(w):
             return int(w) if w.is_integer() and abs(w) < 2**53 else w
 
-        return {"name": self.name, "N": self.N,
-                "edges": [[i, j, plain(w)] for i, j, w in self.edges()]}
+        out = {"name": self.name, "N": self.N,
+               "edges": [[i, j, plain(w)] for i, j, w in self.edges()]}
+        if self.labels is not None:  # a networkx graph's nodes: agent k is labels[k - 1]
+            out["labels"] = [str(label) for label in self.labels]
+        return out
 
     # ---------------------------------------------------------------- dunders
 
