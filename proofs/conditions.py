@@ -153,8 +153,10 @@ def cond_spanning_tree(ws):
         verdict = Verdict.NOT_APPLICABLE
         others = len(cases) - len(failing)
         details["a_hurwitz"] = conditions.is_hurwitz(ws.model.A, ws.tol)
+        fail = "fails" if len(failing) == 1 else "fail"
+        hold = "holds" if others == 1 else "hold"
         reason = (failing[0].extra["reason"] + (f" ({len(failing)} of {len(cases)} graphs "
-                  f"fail; {others} hold)" if len(cases) > 1 else ""))
+                  f"{fail}; {others} {hold})" if len(cases) > 1 else ""))
     else:
         verdict = Verdict.HOLDS
         reason = "every graph has a directed spanning tree: " + "; ".join(

@@ -69,7 +69,8 @@ def nec_imE_in_imB(ws):
             else:
                 pair = (ws.model, control, h2w, h2c, OWN,
                         f"since it fails (d) of Theorem 1 / (e) of Theorem 2: {own.reason}; "
-                        f"control: the same agent with E replaced by {control.name}")
+                        f"control: the same agent with E replaced as the control's name "
+                        f"says ('{control.name}')")
         except VerifyError as exc:
             notes.append(f"{ws.model.name}: no Protocol 1 witness ({exc}): the built-in "
                          "counterexample is used")

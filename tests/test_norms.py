@@ -108,3 +108,26 @@ def test_frequency_scales_start_with_the_norm_and_add_the_slow_poles():
     scales = list(norms._frequency_scales(A))
     assert scales[0] == 4096.0 and 0.25 in scales and 1.0 in scales
     assert len(scales) == len(set(scales))
+
+
+def test_a_loop_proved_unstable_is_reported_unstable_not_failed():
+    # an unstable agent at a small rho: the sync-error loop is proved unstable (dense and
+    # structured), which is a finding about the loop, not a failure of the computation
+    from verify.claims.records import norms_record
+    from verify.claims.workspace import CaseSpec, Selection, Workspace
+    from verify.systems.graph_families import builtin_graph
+    from verify.systems.model import AgentModel
+
+    model = AgentModel("unstable", [[0.5, 1.0], [0.0, -1.0]], [[0.0], [1.0]], [[1.0, 0.0]],
+                       [[0.0], [1.0]])
+    for graph in ("ring:40", "ring:4"):
+        g = builtin_graph(graph)
+        ws = Workspace(Selection(model, [g], [CaseSpec(0.1, "auto", "user"),
+                                              CaseSpec(10.0, "auto", "user")]))
+        rec = norms_record(ws, "full", g, CaseSpec(0.1, "auto", "user"), what=("h2",))
+        assert rec["status"] == "unstable", rec
+        assert "proved unstable" in rec["reason"]
+    # negative control: at a rho large enough the same loop on ring:4 is stable and computed
+    rec = norms_record(ws, "full", builtin_graph("ring:4"), CaseSpec(10.0, "auto", "user"),
+                       what=("h2",))
+    assert rec["status"] == "ok" and rec["h2_xbar"] > 0

@@ -26,7 +26,7 @@ transfer matrix as (x-bar, x-tilde, chi-bar).
 import numpy as np
 
 from verify.numerics import norms
-from verify.core.errors import InputError, NotApplicableError, VerifyError
+from verify.core.errors import InputError, NotApplicableError, UnstableLoopError, VerifyError
 from verify.systems.protocols import pairs
 from verify.core.tolerances import DENSE_MAX_N
 
@@ -196,8 +196,11 @@ def norms_record(ws, protocol, graph, spec, what=None):
             rec.update(proof_norms(ws, protocol, graph, spec.rho, delta))
         rec["status"] = "ok"
     except VerifyError as exc:
-        rec["status"] = "not_applicable" if isinstance(exc, NotApplicableError) else "failed"
-        rec["reason"] = str(exc)
+        rec["status"] = ("not_applicable" if isinstance(exc, NotApplicableError) else
+                         "unstable" if isinstance(exc, UnstableLoopError) else "failed")
+        rec["reason"] = str(exc) + (": the loop does not synchronize at this rho, and its H2 "
+                                    "norm is infinite where the unstable modes reach the "
+                                    "output" if rec["status"] == "unstable" else "")
     return rec
 
 

@@ -32,6 +32,11 @@ class UntrustworthyError(SolverError):
     """A quantity was computed, but float64 cannot vouch for it (say why in the message)."""
 
 
+class UnstableLoopError(UntrustworthyError):
+    """The realization is proved unstable (an eigenvalue in the closed right half plane,
+    certified): its H2 norm is not finite where the unstable modes reach the output."""
+
+
 class NotApplicableError(VerifyError):
     """A hypothesis of the computation fails (e.g. no admissible Q_rho at the given delta)."""
 

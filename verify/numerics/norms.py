@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from verify.core.errors import UntrustworthyError
+from verify.core.errors import UnstableLoopError, UntrustworthyError
 from verify.numerics.lyapunov import hurwitz_certificate, refined_lyapunov
 from verify.core.tolerances import DEFAULT
 
@@ -89,8 +89,17 @@ class HinfResult:
 def _require_hurwitz(A, tol):
     cert = hurwitz_certificate(A, tol)
     if not cert.certified:
-        raise UntrustworthyError(f"the realization is not certified Hurwitz: {cert.reason}")
+        raise not_hurwitz_error(cert)
     return cert
+
+
+def not_hurwitz_error(cert):
+    """The error of a realization that is not certified Hurwitz: UnstableLoopError when the
+    certificate proves it unstable, UntrustworthyError when it cannot decide."""
+    text = f"the realization is not certified Hurwitz: {cert.reason}"
+    if cert.status == "unstable":
+        return UnstableLoopError(text + " (proved unstable)")
+    return UntrustworthyError(text)
 
 
 def controllability_gramian(A, B, cert):
@@ -158,7 +167,7 @@ def h2_norm(A, B, C, tol=DEFAULT, max_relative_error=None, certificate=None):
         max_relative_error = tol.h2_relative_error
     cert = certificate if certificate is not None else _require_hurwitz(A, tol)
     if not cert.certified:
-        raise UntrustworthyError(f"the realization is not certified Hurwitz: {cert.reason}")
+        raise not_hurwitz_error(cert)
     W, residual = controllability_gramian(A, B, cert)
     (value, lo, hi), = h2_of_outputs(W, cert.Y, residual, cert, [C])
     result = H2Result(value, lo, hi, W, cert, residual)

@@ -27,6 +27,7 @@ import scipy.linalg as sla
 from verify.structured import kron, kron_check, kron_refine
 from verify.core.errors import UntrustworthyError
 from verify.structured.kron_solve import quasi_sylvester
+from verify.numerics.norms import not_hurwitz_error
 from verify.numerics.lyapunov import (HurwitzCertificate, hurwitz_certificate, norm2_upper,
                              residual_rounding_bound)
 from verify.core.tolerances import DEFAULT, EPS, EPS_EXTENDED
@@ -410,7 +411,7 @@ def structured_h2(kl, tol=DEFAULT, max_relative_error=None, schur=None, certific
     sf = schur if schur is not None else kron.schur_form(kl)
     cert = certificate if certificate is not None else structured_certificate(kl, sf, tol)
     if not cert.certified:
-        raise UntrustworthyError(f"the realization is not certified Hurwitz: {cert.reason}")
+        raise not_hurwitz_error(cert)
     W, res_W, KY_parts = _both_solves(kl, sf, tol)
     first = _assemble(kl, cert, _traces(W), res_W, *KY_parts)
     if _acceptable(first, max_relative_error) or not refine:
