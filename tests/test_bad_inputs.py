@@ -160,7 +160,11 @@ CASES = [
      "--graph {in}/adjacency-diagonal.json: adjacency"),
     (["norms", "--graph", "{in}/graph-syntax.toml"],
      "--graph {in}/graph-syntax.toml: malformed TOML"),
-    # names too long for the file system (ENAMETOOLONG): refused, not an OSError
+    # names too long for the file system (ENAMETOOLONG): refused, not an OSError; a name
+    # that fits but whose temporary (".NAME.xxxxxxxx.tmp") would not, refused before the work
+    (["run", "--claims", "cond.*", "--json", "{out}/" + "z" * 250], "--json"),
+    (["report", "--claims", "cond.*", "--out", "{out}/" + "z" * 250], "--out"),
+    (["sweep", "--N", "5", "--db", "{out}/" + "z" * 250], "--db"),
     (["run", "--json", "{out}/" + "y" * 300 + ".json"], "--json"),
     (["report", "--out", "{out}/" + "y" * 300], "--out"),
     (["simulate", "--out", "{out}/" + "y" * 300], "--out"),

@@ -224,3 +224,18 @@ def test_simulate_on_the_papers_model_uses_the_selections_rho_and_delta(tmp_path
     assert [(r["rho"], r["delta"]) for r in fig["data"]["noise"]] == [
         (4.0, 0.0004), (6.0, 0.0004), (10.0, 0.0004)]
     assert fig["title"].startswith("Figure 2 (Case I")
+
+
+def test_simulate_says_which_rho_have_no_q_rho(tmp_path):
+    # a non-minimum-phase agent (zero at s = 2): Q_rho exists at rho = 1, not at rho = 10;
+    # the note must say that, not blame the three-rho limit
+    model = tmp_path / "nmp.toml"
+    model.write_text('name = "nmp"\nA = [[0, 1, 0], [0, 0, 1], [0, 0, 0]]\n'
+                     'B = [[0], [0], [1]]\nE = [[0], [0], [1]]\nC = [[-2, 0, 1]]\n')
+    code, text = _cli("simulate", "--model", str(model), "--graph", "ring:3", "--rho", "1,10",
+                      "--out", str(tmp_path / "s"))
+    assert code == 0
+    assert "no Q_rho at rho = 10" in text and "at most three rho" not in text
+    code, _ = _cli("export", "--model", str(model), "--graph", "ring:3", "--protocol",
+                   "partial", "--rho", "10", "--out", str(tmp_path / "l.json"))
+    assert code == 2 and not (tmp_path / "l.json").exists()

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from verify.core.errors import InputError
+from verify.claims.paper_names import readable
+from verify.core.errors import InputError, NotApplicableError
 from verify.systems import protocols
 
 __all__ = ["LoopMatrices", "loop_matrices", "closed_loop", "export_loop", "EXPORT_FORMATS",
@@ -88,8 +89,7 @@ def _workspace(model, graph):
 
 def _admissible(ws, rho, delta):
     """InputError unless (arespecial3) has its positive definite Q_rho at this delta."""
-    from verify.claims.paper_names import readable
-    from verify.core.errors import NotApplicableError, SolverError
+    from verify.core.errors import SolverError
 
     try:
         dmax, _ = ws.delta_max(rho)
@@ -161,7 +161,11 @@ def loop_matrices(model="paper", graph="paper-N3", protocol="full", rho=4.0, del
         if spec != "auto" and (isinstance(spec, bool) or not isinstance(spec, (int, float))
                                or not (np.isfinite(spec) and spec > 0)):
             raise InputError("delta", f"expected a finite number > 0 or 'auto', got {delta!r}")
-        d, how = ws.delta_for(rho, spec)
+        try:
+            d, how = ws.delta_for(rho, spec)
+        except NotApplicableError as exc:  # auto: no admissible delta at this rho
+            raise InputError("delta", f"{spec}: {readable(str(exc))}; verify run says why "
+                             "(is (A, E, C, 0) minimum phase?)") from None
         if spec != "auto":
             _admissible(ws, rho, float(spec))
         info.update(delta=float(d), delta_how=how)

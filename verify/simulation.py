@@ -117,19 +117,29 @@ def simulate(sel, out):
 
 
 def _notes(ws, cases):
-    """What the selection asked for and the panels do not draw (more than three rho)."""
-    from verify.report.figures_paper import paper_example
+    """What the selection asked for and the panels do not draw: rho without a Q_rho at the
+    delta asked for, and rho beyond the three drawn."""
+    from verify.report.figures_paper import admitted_cases, paper_example
 
     if paper_example(ws):
         return []
     asked = sorted({c.rho for c in ws.selection.cases if c.origin == "user"})
+    admitted = {r for r, _ in admitted_cases(ws)}
     drawn = sorted({r for r, _ in cases})
-    left = [r for r in asked if r not in drawn]
-    if not left:
-        return []
-    return [f"at most three rho are drawn (the smallest, the middle, the largest, of those "
-            f"with a Q_rho): {', '.join(f'{r:g}' for r in drawn)}; not drawn: "
-            f"{', '.join(f'{r:g}' for r in left)}"]
+    notes = []
+    no_q = [r for r in asked if r not in admitted]
+    if no_q:
+        notes.append(f"no Q_rho at rho = {_listed(no_q)} (at the delta asked for, or auto): "
+                     "nothing to simulate there (verify run says why)")
+    beyond = [r for r in asked if r in admitted and r not in drawn]
+    if beyond:
+        notes.append(f"at most three rho are drawn (the smallest, the middle, the largest, of "
+                     f"those with a Q_rho): {_listed(drawn)}; not drawn: {_listed(beyond)}")
+    return notes
+
+
+def _listed(values):
+    return ", ".join(f"{v:g}" for v in values)
 
 
 def _plain(value):

@@ -201,7 +201,10 @@ def _task_rows(task):
         hurwitz = is_hurwitz(sel.model.A, run.workspace.tol)
         rows.append({"claim": HURWITZ_ROW, "lhs": None, "rhs": None,
                      "verdict": {True: "yes", False: "no"}.get(hurwitz, "unknown"),
-                     "seconds": time.time() - t0, "reason": None})
+                     "seconds": time.time() - t0,
+                     "reason": {True: "every eigenvalue of A has Re < 0",
+                                False: "A has an eigenvalue with Re >= 0"}.get(
+                                    hurwitz, "not decided (see cond.closed_lhp)")})
         delta = "auto" if task.delta == "auto" else float(task.delta)
         for protocol in ("full", "partial"):
             t0 = time.time()

@@ -83,10 +83,14 @@ def probe_folder(path, text, flag):
         raise InputError(flag, f"cannot write to {text!r} ({str(folder)!r} is not a "
                          "directory)")
     try:
-        fd, probe = tempfile.mkstemp(prefix=".verify-probe-", suffix=".tmp", dir=folder)
+        # the probe has the shape of the temporary name the output is written under (see
+        # write_atomic and staging_dir): a name that fits the file system but whose
+        # temporary does not is refused here, before the work, not after it
+        fd, probe = tempfile.mkstemp(prefix=f".{Path(path).name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
-        raise InputError(flag, f"cannot write to {text!r} (cannot write in {str(folder)!r}: "
-                         f"{exc.strerror or type(exc).__name__})") from None
+        raise InputError(flag, f"cannot write to {shown_path(text)!r} (cannot write in "
+                         f"{shown_path(str(folder))!r}: {exc.strerror or type(exc).__name__})"
+                         ) from None
     os.close(fd)
     Path(probe).unlink(missing_ok=True)
 

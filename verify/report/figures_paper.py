@@ -102,10 +102,16 @@ def example_cases(ws):
     report it); when that leaves none, the same rho at delta = auto."""
     if paper_example(ws):
         return [(r, PAPER_DELTA) for r in PAPER_RHO]
+    out = admitted_cases(ws)
+    return [out[0], out[len(out) // 2], out[-1]] if len(out) > 3 else out
+
+
+def admitted_cases(ws):
+    """[(rho, delta)] of the selection's own cases (as :func:`example_cases` chooses them)
+    that admit a Q_rho, before at most three are picked."""
     chosen = ([c for c in ws.selection.cases if c.origin == "user"]
               or [c for c in ws.selection.cases if c.origin == "paper"])
-    out = _resolved(ws, chosen, lambda c: c.delta) or _resolved(ws, chosen, lambda c: "auto")
-    return [out[0], out[len(out) // 2], out[-1]] if len(out) > 3 else out
+    return _resolved(ws, chosen, lambda c: c.delta) or _resolved(ws, chosen, lambda c: "auto")
 
 
 def _resolved(ws, cases, spec_of):

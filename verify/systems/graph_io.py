@@ -134,7 +134,9 @@ def _read_text(path, spec):
     try:
         there, regular = path.exists(), path.is_file()
     except OSError as exc:  # a name too long for the file system, a loop of links
-        raise InputError("graph", f"cannot read {_show(str(spec), 80)}: "
+        text = str(spec)
+        raise InputError("graph", f"cannot read "
+                         f"{text if len(text) <= 80 else text[:77] + '...'!r}: "
                          f"{exc.strerror or exc}") from None
     if not there:
         raise InputError("graph", f"no such file {spec!r}")
