@@ -131,3 +131,17 @@ def test_a_loop_proved_unstable_is_reported_unstable_not_failed():
     rec = norms_record(ws, "full", builtin_graph("ring:4"), CaseSpec(10.0, "auto", "user"),
                        what=("h2",))
     assert rec["status"] == "ok" and rec["h2_xbar"] > 0
+
+
+def test_the_worst_pair_of_a_networkx_graph_names_its_nodes():
+    import networkx as nx
+
+    import verify
+
+    G = nx.DiGraph([("a", "b"), ("b", "c"), ("c", "d")])
+    rec, = verify.compute_norms(graphs=[G], rho=[4.0], protocols=["full"]).records
+    first, second = rec["h2_pairwise_argmax"]
+    assert rec["h2_pairwise_argmax_nodes"] == ["abcd"[first - 1], "abcd"[second - 1]]
+    # negative control: a graph without labels has positions only
+    rec, = verify.compute_norms(graphs=["path:4"], rho=[4.0], protocols=["full"]).records
+    assert "h2_pairwise_argmax_nodes" not in rec

@@ -63,7 +63,8 @@ class NormsResult:
             delta = f"{r['delta']:.4g}" if r.get("delta") else "-"
             h2 = f"{r['h2_xbar']:.6g}" if "h2_xbar" in r else "-"
             pm = f"{r['h2_pairwise_max']:.6g}" if "h2_pairwise_max" in r else "-"
-            pair = ",".join(map(str, r.get("h2_pairwise_argmax", []))) or "-"
+            pair = ",".join(map(str, r.get("h2_pairwise_argmax_nodes")
+                                or r.get("h2_pairwise_argmax", []))) or "-"
             status = r["status"] + (f": {r['reason']}" if "reason" in r else "")
             lines.append(f"{r['protocol']:<8} {r['graph']:<12} {r['rho']:>8g} {delta:>10} "
                          f"{h2:>12} {pm:>12} {pair:>8} {_hinf_cell(r.get('hinf_xbar')):>21}"

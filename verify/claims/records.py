@@ -190,6 +190,8 @@ def norms_record(ws, protocol, graph, spec, what=None):
             rec["h2_pairwise_max"] = value
             rec["h2_pairwise_max_bounds"] = [lo, hi]
             rec["h2_pairwise_argmax"] = list(arg)
+            if graph.labels is not None:  # a networkx graph's nodes, for the agents 1..N
+                rec["h2_pairwise_argmax_nodes"] = [str(graph.labels[k - 1]) for k in arg]
         if "hinf" in what:
             rec["hinf_xbar"] = _hinf(ws, protocol, graph, spec.rho, delta)
         if "proof" in what:
