@@ -16,7 +16,6 @@ Every command is a thin layer over :mod:`verify.api`.
 """
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -24,8 +23,7 @@ import proofs  # noqa: F401 -- the paper's claims register with verify.claims
 
 from verify.core.version import __version__
 from verify import claims, report
-from verify.core.errors import InputError, VerifyError
-from verify.claims.paper_names import readable
+from verify.core.errors import FLAG_OF_PARAMETER, InputError, VerifyError
 from verify.report import one_line
 
 
@@ -178,10 +176,6 @@ def _report_gamma():
     return DEFAULT_REPORT_GAMMA
 
 
-#: The command-line flag of each keyword of :func:`verify.api.selection` (errors name flags).
-_FLAG_OF = {"claims": "--claims", "seed": "--seed", "delta": "--delta", "graphs": "--graph",
-            "model": "--model", "rho": "--rho"}
-
 
 def selection_from(args):
     """A Selection from the shared flags (raises InputError on bad input)."""
@@ -191,13 +185,9 @@ def selection_from(args):
         seed = int(args.seed)
     except ValueError:
         raise InputError("--seed", f"expected an integer >= 0, got {args.seed!r}") from None
-    try:
-        return api.selection(model=args.model, graphs=args.graph, rho=args.rho,
-                             delta=args.delta, claims=args.claims, seed=seed)
-    except InputError as exc:
-        if exc.field in _FLAG_OF:
-            raise InputError(_FLAG_OF[exc.field], exc.expected) from None
-        raise
+    # an error names the parameter (rho, graphs); main names the flag (_as_flag)
+    return api.selection(model=args.model, graphs=args.graph, rho=args.rho, delta=args.delta,
+                         claims=args.claims, seed=seed)
 
 
 def explain_patterns(args):
@@ -350,9 +340,7 @@ def cmd_export(args, out):
     from verify import loops
     from verify.claims.workspace import parse_delta, parse_rho_list
 
-    if os.path.splitext(args.out)[1].lstrip(".").lower() not in loops.EXPORT_FORMATS:
-        raise InputError("--out", f"expected a file ending in .mat, .npz or .json, got "
-                         f"{args.out!r}")
+    loops.export_format(args.out)        # before any work, as the path itself
     report.check_output_path(args.out, "--out")
     rhos = parse_rho_list(args.rho)
     if len(rhos) != 1:
@@ -401,15 +389,10 @@ def cmd_sweep(args, out):
 
 
 def _sweep(api, args):
-    try:
-        return api.run_sweep(families=args.families, N=args.N, seeds=args.seeds,
-                             rho=args.rho, delta=args.delta, model=args.model,
-                             claims=args.claims, db=args.db, workers=args.workers,
-                             scheduler=args.scheduler, out=args.out, quiet=args.quiet)
-    except InputError as exc:
-        if exc.field in _FLAG_OF:
-            raise InputError(_FLAG_OF[exc.field], exc.expected) from None
-        raise
+    return api.run_sweep(families=args.families, N=args.N, seeds=args.seeds, rho=args.rho,
+                         delta=args.delta, model=args.model, claims=args.claims, db=args.db,
+                         workers=args.workers, scheduler=args.scheduler, out=args.out,
+                         quiet=args.quiet)
 
 
 COMMANDS = {"run": cmd_run, "list": cmd_list, "norms": cmd_norms, "report": cmd_report,
@@ -429,7 +412,7 @@ def _as_flag(exc, command):
     name, file_word, rest = field.partition(" file ")
     if file_word and name in ("model", "graph") and f"--{name}" in flags:
         return InputError(f"--{name} {rest}", exc.expected)
-    flag = "--" + {"graphs": "graph", "protocols": "protocol"}.get(field, field)
+    flag = FLAG_OF_PARAMETER.get(field, "--" + field)
     return InputError(flag, exc.expected) if flag in flags else exc
 
 
@@ -507,10 +490,10 @@ def main(argv=None, out=None):
         sys.stderr.write("interrupted\n")
         return EXIT_INTERRUPTED
     except InputError as exc:
-        sys.stderr.write(f"error: {readable(one_line(_as_flag(exc, command)))}\n")
+        sys.stderr.write(f"error: {report.shown(_as_flag(exc, command))}\n")
         return 2
     except VerifyError as exc:
-        sys.stderr.write(f"error: {readable(one_line(exc))}\n")
+        sys.stderr.write(f"error: {report.shown(exc)}\n")
         return 2
     except BrokenPipeError:
         return 0

@@ -28,8 +28,8 @@ from verify.claims.paper_names import readable
 from verify.core.errors import InputError, NotApplicableError
 from verify.systems import protocols
 
-__all__ = ["LoopMatrices", "loop_matrices", "closed_loop", "export_loop", "EXPORT_FORMATS",
-           "MAX_STATES"]
+__all__ = ["LoopMatrices", "loop_matrices", "closed_loop", "export_loop", "export_format",
+           "EXPORT_FORMATS", "MAX_STATES"]
 
 #: Dense realizations up to this many states (an (n k N)^2 matrix; 20000 states: 3.2 GB).
 MAX_STATES = 20000
@@ -222,6 +222,21 @@ def closed_loop(model="paper", graph="paper-N3", protocol="full", rho=4.0, delta
                       outputs=lm.outputs, name=name)
 
 
+def export_format(path):
+    """The export format a path's suffix names ("mat", "npz" or "json").
+
+    Raises
+    ------
+    InputError
+        ``out``: the suffix is none of EXPORT_FORMATS.
+    """
+    fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower()
+    if fmt not in EXPORT_FORMATS:
+        raise InputError("out", f"expected a file ending in .mat, .npz or .json, got "
+                         f"{os.fspath(path)!r}")
+    return fmt
+
+
 def export_loop(lm, path, fmt=None):
     """Write a loop's matrices and info to ``path`` (.mat, .npz or .json), atomically.
 
@@ -243,7 +258,7 @@ def export_loop(lm, path, fmt=None):
         An unknown format, or a location that cannot be written.
     """
     path = os.fspath(path)
-    fmt = fmt or os.path.splitext(path)[1].lstrip(".").lower()
+    fmt = fmt or export_format(path)
     if fmt not in EXPORT_FORMATS:
         raise InputError("out", f"expected a file ending in .mat, .npz or .json, got {path!r}")
     folder = os.path.dirname(os.path.abspath(path))

@@ -50,6 +50,8 @@ class ProofLimit(VerifyError):
 #: The Python interface's parameter for a command-line flag whose name differs (else the flag
 #: without its dashes: ``--rho`` is ``rho``).
 PARAMETER_OF_FLAG = {"--graph": "graphs", "--protocol": "protocols"}
+#: The command-line flag of a parameter whose name differs (the command line's errors).
+FLAG_OF_PARAMETER = {param: flag for flag, param in PARAMETER_OF_FLAG.items()}
 
 
 def api_names(function):
