@@ -19,7 +19,6 @@ References
 import json
 import os
 import re
-import tempfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -261,21 +260,10 @@ def export_loop(lm, path, fmt=None):
     fmt = fmt or export_format(path)
     if fmt not in EXPORT_FORMATS:
         raise InputError("out", f"expected a file ending in .mat, .npz or .json, got {path!r}")
-    folder = os.path.dirname(os.path.abspath(path))
-    try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".export-", suffix="." + fmt)
-    except OSError as exc:
-        raise InputError("out", f"cannot write to {path!r} ({exc.strerror})") from None
-    os.close(fd)
-    try:
-        _write(lm, tmp, fmt)
-        from verify.report import readable_mode
+    from verify.report import check_output_path, replace_atomically
 
-        os.chmod(tmp, readable_mode())      # mkstemp makes it private; a report file is not
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    check_output_path(path, "out")
+    replace_atomically(path, lambda tmp: _write(lm, tmp, fmt))
     return path
 
 
@@ -284,10 +272,12 @@ def _write(lm, tmp, fmt):
     if fmt == "mat":
         import scipy.io
 
+        # appendmat=False: the temporary's name does not end in .mat
         scipy.io.savemat(tmp, {**arrays, "states": np.array(lm.states, dtype=object),
                                "inputs": np.array(lm.inputs, dtype=object),
                                "outputs": np.array(lm.outputs, dtype=object),
-                               "info": json.dumps(lm.info)}, do_compression=True)
+                               "info": json.dumps(lm.info)}, do_compression=True,
+                         appendmat=False)
     elif fmt == "npz":
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, **arrays, states=np.array(lm.states),

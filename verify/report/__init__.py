@@ -130,11 +130,23 @@ def write_atomic(path, text):
             fh.write(text)
         return
     path.parent.mkdir(parents=True, exist_ok=True)
+    replace_atomically(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def replace_atomically(path, write):
+    """Fill ``path`` by ``write(tmp)`` on a temporary file beside it, then rename it into
+    place with the mode a plain ``open`` would give, so that a reader never sees half a file.
+
+    The temporary is named ``.<name>.<random>.tmp``, the shape :func:`probe_folder` tries
+    before the work. On any failure, Ctrl-C included, the temporary is removed and ``path``
+    is left as it was.
+    """
+    path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.chmod(tmp, readable_mode())
+        write(tmp)
+        os.chmod(tmp, readable_mode())   # mkstemp makes it private; an output is not
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

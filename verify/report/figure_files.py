@@ -7,14 +7,12 @@ are, which section of the report the figure belongs to (a claim id such as ``thm
 ``example`` for the paper's Figures 2 and 3), its title and a caption that says what it shows.
 """
 
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib
 
-from verify.report import readable_mode
+from verify.report import replace_atomically
 from verify.claims.paper_names import readable
 
 matplotlib.use("Agg")  # figures are files: never ask for a display
@@ -93,15 +91,8 @@ def save_figure(fig, outdir, name, section, title, caption, data=None):
     files = {}
     for fmt in FORMATS:
         target = outdir / f"{name}.{fmt}"
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=f".{fmt}.tmp", dir=outdir)
-        os.close(fd)
-        try:
-            os.chmod(tmp, readable_mode())
-            fig.savefig(tmp, format=fmt, dpi=PNG_DPI, metadata=_metadata(fmt))
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        replace_atomically(target, lambda tmp, fmt=fmt: fig.savefig(
+            tmp, format=fmt, dpi=PNG_DPI, metadata=_metadata(fmt)))
         files[fmt] = target
     return FigureRecord(name, section, title, caption, files, dict(data or {}))
 
