@@ -13,7 +13,6 @@ seeds, horizons, RMS and H2 values) and ``simulate.md`` (titles and captions). I
 beside its place and renamed into it, like a report folder.
 """
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,10 +43,9 @@ class SimulationResult:
 
 
 def _skipped(ws, figures, cases):
-    from verify.numerics.conditions import spanning_tree
-    from verify.report.figures_paper import FIGURE_MAX_N, example_name
     from proofs.conditions import no_spanning_tree_consequence
-    from verify.numerics.conditions import is_hurwitz
+    from verify.numerics.conditions import is_hurwitz, spanning_tree
+    from verify.report.figures_paper import FIGURE_MAX_N, example_name
 
     drawn = {rec.name for rec in figures}
     out = []
@@ -85,6 +83,7 @@ def simulate(sel, out):
     InputError
         ``out`` cannot be written (checked before any work).
     """
+    from verify.report import to_json
     from verify.report.figures_paper import example_cases, paper_figures
     from verify.report.report_folder import check_report_dir, staging_dir, swap_folder
 
@@ -96,14 +95,13 @@ def simulate(sel, out):
         cases = example_cases(ws)       # the cases paper_figures drew
         skipped = _skipped(ws, figures, cases)
         notes = _notes(ws, cases)
-        (stage / "simulate.json").write_text(json.dumps({
+        (stage / "simulate.json").write_text(to_json({
             "schema": "verify.simulate/1", "model": ws.model.name,
             "figures": [{"name": r.name, "title": r.title, "caption": r.caption,
                          "files": {k: p.name for k, p in r.files.items()},
                          "data": r.data} for r in figures],
             "skipped": [{"graph": g, "reason": why} for g, why in skipped],
-            "notes": notes},
-            indent=1, default=_plain), encoding="utf-8")
+            "notes": notes}), encoding="utf-8")
         (stage / "simulate.md").write_text(_markdown(ws, figures, skipped), encoding="utf-8")
         target = swap_folder(stage, out, "verify simulate")
     except BaseException:
@@ -140,16 +138,6 @@ def _notes(ws, cases):
 
 def _listed(values):
     return ", ".join(f"{v:g}" for v in values)
-
-
-def _plain(value):
-    import numpy as np
-
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON: {type(value).__name__}")
 
 
 def _markdown(ws, figures, skipped):
