@@ -330,8 +330,10 @@ class RunResult:
         lines = list(_report.table_notes(self.results, verbose=verbose))
         lines += ["", f"{len(self.results)} claims: {_report.verdict_counts(self.results)} "
                       f"({self.seconds:.1f} s)", _report.rigor_counts(self.results)]
+        from verify.report.report_doc import hypothesis_failed
+
         failed = [r.claim.id for r in self.results
-                  if r.claim.id.startswith("cond.") and r.verdict.value == "not_applicable"]
+                  if hypothesis_failed(r.claim.id, r.verdict.value)]
         if failed:
             lines.append(f"hypotheses that fail for this input: {', '.join(failed)}; the "
                          "theorems' claims built on them are not applicable (--explain ID: "
