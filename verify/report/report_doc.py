@@ -15,7 +15,7 @@ nothing is half-written and nothing of an older run is mixed in.
 import math
 from dataclasses import dataclass, field
 
-from verify.report.report_inputs import inputs_markdown
+from verify.report.report_inputs import SECTION as INPUTS_SECTION, inputs_markdown
 
 from verify.core.outward import fmt_outward
 
@@ -116,9 +116,6 @@ class ReportContent:
 
 
 # ----------------------------------------------------------------------------- formatting
-
-#: The figures of the Inputs section (drawings of the graphs), rendered there.
-INPUTS_SECTION = "inputs"
 
 #: The one word every report (run, report, sweep) uses for a hypothesis (cond.*) that fails
 #: on the input: its claim is not_applicable in results.json, and so is every theorem claim

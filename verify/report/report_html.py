@@ -116,8 +116,6 @@ def _claim_id_html(cid):
     return "<code>" + "<wbr>.".join(_e(part) for part in cid.split(".")) + "</code>"
 
 
-
-
 def _whole(text, limit=_REASON_CUT):
     """``text`` whole: short ones as they are, longer ones than the tables' cut folded behind
     their first words (opened on a click)."""
