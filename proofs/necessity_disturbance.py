@@ -238,7 +238,7 @@ def nec_min_phase(ws):
               f"[saberi-lin-stoorvogel]: {witness.name}"
               f"{' fails (c) (above)' if source == OWN else ': ' + cond.reason}; {argument}"
               f"{grid}on {len(DELTA_GRID)} deltas from {DELTA_GRID[0]:g} to "
-              f"{DELTA_GRID[-1]:g} and rho = {', '.join(f'{r:g}' for r in rhos)}: "
+              f"{DELTA_GRID[-1]:g} and rho = {numbers_text(rhos)}: "
               f"{_grid_text(table, rhos, obstruction if proved else None)} (each delta "
               f"decided in float64 or, where float64 cannot decide, by mpmath at "
               f"{riccati_mp.DEFAULT_DPS} digits ({mp_count} of {total}); any still "
@@ -298,7 +298,7 @@ def _grid_text(table, rhos, obstruction):
     def found(group):
         admitted = [r for r in group if "yes" in table[r]]
         return ("no delta admits Q_rho > 0" if not admitted else
-                "Q_rho > 0 for some delta at rho = " + ", ".join(f"{r:g}" for r in admitted))
+                "Q_rho > 0 for some delta at rho = " + numbers_text(admitted))
 
     if obstruction is None:
         return found(rhos)
