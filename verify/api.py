@@ -288,15 +288,9 @@ def make_report(result=None, out="report", *, gamma=DEFAULT_REPORT_GAMMA, quiet=
         result = run(result, quiet=quiet, command=command, **kwargs)
     elif kwargs:
         raise InputError("report", "give either a RunResult or the selection keywords")
-    stage = report_folder.staging_dir(out)
-    try:
+    with report_folder.staged(out) as stage:
         content = build_content(result, stage / "figures", gammas, quiet)
         files = report_folder.write_report_dir(out, content, stage)
-    except BaseException:
-        import shutil
-
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
     return ReportResult(Path(out).absolute(), files, result, content)
 
 

@@ -85,12 +85,11 @@ def simulate(sel, out):
     """
     from verify.report import to_json
     from verify.report.figures_paper import example_cases, paper_figures
-    from verify.report.report_folder import check_report_dir, staging_dir, swap_folder
+    from verify.report.report_folder import check_report_dir, staged, swap_folder
 
     check_report_dir(out)
     ws = Workspace(sel)
-    stage = staging_dir(out)
-    try:
+    with staged(out) as stage:
         figures = paper_figures(ws, stage, seed=sel.seed)
         cases = example_cases(ws)       # the cases paper_figures drew
         skipped = _skipped(ws, figures, cases)
@@ -104,11 +103,6 @@ def simulate(sel, out):
             "notes": notes}), encoding="utf-8")
         (stage / "simulate.md").write_text(_markdown(ws, figures, skipped), encoding="utf-8")
         target = swap_folder(stage, out, "verify simulate")
-    except BaseException:
-        import shutil
-
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
     for rec in figures:
         rec.files.update({k: target / p.name for k, p in rec.files.items()})
     return SimulationResult(target, figures, skipped, notes)

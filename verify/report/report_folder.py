@@ -3,6 +3,7 @@ so that the folder is the old report or the new one, never a mixture; a folder h
 files, or an older report to which a file was added, is refused.
 """
 
+import contextlib
 import os
 import shutil
 import tempfile
@@ -13,7 +14,7 @@ from verify.report import probe_folder, readable_mode, shown_path, to_json
 from verify.report.report_doc import MARKER, REPORT_FILES, markdown
 from verify.report.report_html import html_page, latex_table
 
-__all__ = ["check_report_dir", "staging_dir", "swap_folder", "write_report_dir"]
+__all__ = ["check_report_dir", "staging_dir", "staged", "swap_folder", "write_report_dir"]
 
 
 def check_report_dir(path):
@@ -72,6 +73,19 @@ def staging_dir(path):
     p = Path(os.fspath(path)).absolute()
     p.parent.mkdir(parents=True, exist_ok=True)
     return Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent))
+
+
+@contextlib.contextmanager
+def staged(path):
+    """A staging folder for ``path`` (:func:`staging_dir`) to write into and then swap in
+    (:func:`swap_folder`, within the block); removed when the block fails or is interrupted,
+    so that no half-written folder is left behind."""
+    stage = staging_dir(path)
+    try:
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
 
 
 def swap_folder(stage, path, writer):

@@ -201,10 +201,9 @@ def markdown(rows, tasks, figures, patterns=None):
 def write_sweep_dir(path, rows, tasks, patterns=None):
     """Write sweep.md, sweep.json and the figures into a new folder swapped in at ``path``."""
     from verify.report import to_json
-    from verify.report.report_folder import staging_dir, swap_folder
+    from verify.report.report_folder import staged, swap_folder
 
-    stage = staging_dir(path)
-    try:
+    with staged(path) as stage:
         figdir = stage / "figures"
         figdir.mkdir()
         figures = h2_figures(rows, figdir)
@@ -215,9 +214,4 @@ def write_sweep_dir(path, rows, tasks, patterns=None):
                                                    "summary": summary_rows(rows, patterns)}),
                                           encoding="utf-8")
         return swap_folder(stage, path, "verify sweep")
-    except BaseException:  # interrupted or failed: no staging folder is left behind
-        import shutil
-
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
 
